@@ -1,0 +1,91 @@
+"""Reading TOML files and validating them with pydantic, errors naming the file and the key."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, TypeVar
+
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from uvms.errors import ConfigError
+
+M = TypeVar("M", bound=BaseModel)
+
+
+class StrictModel(BaseModel):
+    """Base of every file schema: unknown keys are errors, values are never coerced from text."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file into a dict.
+
+    Raises:
+        ConfigError: If the file does not exist, cannot be read or is not valid TOML.
+    """
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError as exc:
+        raise ConfigError("file not found", path=str(p)) from exc
+    except IsADirectoryError as exc:
+        raise ConfigError("is a directory, expected a TOML file", path=str(p)) from exc
+    except OSError as exc:
+        raise ConfigError(f"cannot read file: {exc.strerror}", path=str(p)) from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"invalid TOML: {exc}", path=str(p)) from exc
+    except UnicodeDecodeError as exc:
+        raise ConfigError("invalid TOML: not UTF-8 text", path=str(p)) from exc
+
+
+def _key_of(loc: tuple[int | str, ...]) -> str:
+    parts: list[str] = []
+    for item in loc:
+        if isinstance(item, int):
+            parts.append(f"[{item}]")
+        elif "[" in item or item.startswith("function-"):
+            continue  # pydantic's internal union/validator tags
+        else:
+            parts.append(("." if parts else "") + item)
+    return "".join(parts)
+
+
+def validate(model: type[M], data: Any, path: str | None) -> M:
+    """Validate ``data`` against ``model``; the first problem becomes a :class:`ConfigError`.
+
+    Args:
+        model: The pydantic schema.
+        data: The parsed file content.
+        path: The file's path (for the message), or ``None``.
+
+    Raises:
+        ConfigError: Naming the file, the dotted key and what was expected.
+    """
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors(include_url=False)[0]
+        key = _key_of(tuple(err["loc"]))
+        msg = err["msg"]
+        if err["type"] == "extra_forbidden":
+            msg = "unknown key"
+        elif err["type"] == "missing":
+            msg = "missing required key"
+        elif "input" in err and err["type"] != "missing":
+            msg = f"{msg} (got {err['input']!r})"
+        raise ConfigError(msg, path=path, key=key or None) from None
+
+
+def check_finite(values: Any, what: str) -> None:
+    """Raise ``ValueError`` (turned into a ConfigError by pydantic) if any number is not finite."""
+    stack = [values]
+    while stack:
+        v = stack.pop()
+        if isinstance(v, list | tuple):
+            stack.extend(v)
+        elif isinstance(v, float) and not math.isfinite(v):
+            raise ValueError(f"{what} must be finite, got {v}")

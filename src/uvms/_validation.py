@@ -1,0 +1,63 @@
+"""Shared argument checks: array-likes in, checked read-only float arrays out."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from uvms.errors import InputError
+
+FloatArray = NDArray[np.float64]
+
+
+def as_vector(value: ArrayLike, name: str, length: int | None = None) -> FloatArray:
+    """Return ``value`` as a finite 1-D float64 array (a copy), checking its length.
+
+    Args:
+        value: Any array-like.
+        name: Argument name used in error messages.
+        length: Expected length, or ``None`` for any length.
+
+    Raises:
+        InputError: If the value is not numeric, not 1-D, of the wrong length, or not finite.
+    """
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name}: expected a numeric vector, got {value!r}") from exc
+    if arr.ndim != 1 or (length is not None and arr.shape[0] != length):
+        expected = f"({length},)" if length is not None else "(n,)"
+        raise InputError(f"{name}: expected shape {expected}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: contains NaN or inf: {arr.tolist()}")
+    return arr
+
+
+def as_matrix(value: ArrayLike, name: str, shape: tuple[int | None, int | None]) -> FloatArray:
+    """Return ``value`` as a finite 2-D float64 array (a copy), checking its shape.
+
+    Args:
+        value: Any array-like.
+        name: Argument name used in error messages.
+        shape: Expected ``(rows, cols)``; ``None`` leaves a dimension free.
+
+    Raises:
+        InputError: If the value is not numeric, not 2-D, of the wrong shape, or not finite.
+    """
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name}: expected a numeric matrix, got {value!r}") from exc
+    ok = arr.ndim == 2 and all(s is None or s == a for s, a in zip(shape, arr.shape, strict=False))
+    if not ok:
+        expected = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
+        raise InputError(f"{name}: expected shape {expected}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: contains NaN or inf")
+    return arr
+
+
+def frozen(arr: FloatArray) -> FloatArray:
+    """Mark ``arr`` read-only and return it (so stored targets cannot be changed by accident)."""
+    arr.flags.writeable = False
+    return arr

@@ -1,0 +1,1 @@
+"""Command-line interface: ``uvms model``, ``uvms run``, ``uvms compare``, ``uvms campaign``."""

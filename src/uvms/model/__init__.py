@@ -1,0 +1,39 @@
+"""Kinematic model of the vehicle-manipulator system (paper section II)."""
+
+from uvms.model.dh import arm_frames, arm_jacobian, dh_transform
+from uvms.model.loader import bundled_robots, load_robot, robot_from_dict
+from uvms.model.robot import Robot
+from uvms.model.rotations import (
+    euler_from_rotation,
+    euler_rate_matrix,
+    euler_to_body_rate_matrix,
+    quaternion_from_rotation,
+    rotation_from_euler,
+    rotation_from_quaternion,
+    skew,
+    so3_exp,
+    so3_log,
+    wrap_angle,
+)
+from uvms.model.state import State
+
+__all__ = [
+    "Robot",
+    "State",
+    "arm_frames",
+    "arm_jacobian",
+    "bundled_robots",
+    "dh_transform",
+    "euler_from_rotation",
+    "euler_rate_matrix",
+    "euler_to_body_rate_matrix",
+    "load_robot",
+    "quaternion_from_rotation",
+    "robot_from_dict",
+    "rotation_from_euler",
+    "rotation_from_quaternion",
+    "skew",
+    "so3_exp",
+    "so3_log",
+    "wrap_angle",
+]

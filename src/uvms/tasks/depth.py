@@ -1,0 +1,33 @@
+"""The vehicle's depth."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uvms._validation import FloatArray
+from uvms.model.state import State
+from uvms.tasks.base import Task
+
+__all__ = ["Depth"]
+
+
+class Depth(Task):
+    """Depth of the body origin, ``sigma = z`` (m, positive down in NED).
+
+    ``z_dot = [0 0 1] R_world_body nu1``: the third row of the vehicle-position Jacobian.
+
+    Args:
+        target: ``[z]`` in m.
+    """
+
+    dim = 1
+    angular = (False,)
+    default_name = "depth"
+
+    def value(self, state: State) -> FloatArray:
+        return state.position[2:3].copy()
+
+    def jacobian(self, state: State) -> FloatArray:
+        J = np.zeros((1, state.robot.dof))
+        J[0, :3] = state.R_world_body[2]
+        return J

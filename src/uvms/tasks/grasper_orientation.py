@@ -1,0 +1,48 @@
+"""The grasper's orientation in the world frame, with the error through the SO(3) log map."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from uvms._validation import FloatArray
+from uvms.model.rotations import euler_from_rotation, rotation_from_euler, so3_log
+from uvms.model.state import State
+from uvms.tasks.base import Task
+
+__all__ = ["GrasperOrientation", "orientation_error"]
+
+
+def orientation_error(R_world_desired: FloatArray, R_world_grasper: FloatArray) -> FloatArray:
+    """Rotation error ``log(R_d R^T)`` as a world-frame rotation vector (rad).
+
+    For a constant target its rate is ``-omega`` (the grasper's world angular velocity) to first
+    order, so ``k2 * error`` drives ``omega`` towards the target.
+    """
+    return so3_log(R_world_desired @ R_world_grasper.T)
+
+
+class GrasperOrientation(Task):
+    """Grasper orientation, reported as ZYX Euler angles ``[roll, pitch, yaw]`` (rad).
+
+    The error is the world-frame rotation vector ``log(R_d R^T)`` (no Euler singularity), the
+    Jacobian the grasper's world angular-velocity Jacobian ``[0, R_B, R_0 J_ang,man]``. A
+    desired rate ``sigma_dot_d`` is a world angular velocity (rad/s).
+
+    Args:
+        target: Desired ``[roll, pitch, yaw]`` of the grasper frame, rad.
+    """
+
+    dim = 3
+    angular = (True, True, True)
+    default_name = "grasper_orientation"
+
+    def value(self, state: State) -> FloatArray:
+        return euler_from_rotation(state.grasper_pose[:3, :3])
+
+    def error(self, state: State, sigma_d: ArrayLike | None = None) -> FloatArray:
+        desired = self.target if sigma_d is None else np.asarray(sigma_d, dtype=np.float64)
+        return orientation_error(rotation_from_euler(desired), state.grasper_pose[:3, :3])
+
+    def jacobian(self, state: State) -> FloatArray:
+        return state.grasper_jacobians[1].copy()

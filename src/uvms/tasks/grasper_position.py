@@ -1,0 +1,30 @@
+"""Task 2 of the paper: the grasper position in the world frame, eq. (28)."""
+
+from __future__ import annotations
+
+from uvms._validation import FloatArray
+from uvms.model.state import State
+from uvms.tasks.base import Task
+
+__all__ = ["GrasperPosition"]
+
+
+class GrasperPosition(Task):
+    """Grasper centre in the world frame, ``sigma_2 = p_e`` (m).
+
+    Eq. (28) corrected (CONVENTIONS.md erratum 6):
+    ``J_2 = [R_B, -S(R_B r_B0 + R_0 r_0e) R_B, R_0 J_pos,man]``.
+
+    Args:
+        target: ``[x, y, z]`` of the object, m.
+    """
+
+    dim = 3
+    angular = (False, False, False)
+    default_name = "grasper_position"
+
+    def value(self, state: State) -> FloatArray:
+        return state.grasper_in_world.copy()
+
+    def jacobian(self, state: State) -> FloatArray:
+        return state.grasper_jacobians[0].copy()

@@ -1,0 +1,34 @@
+"""Task 1 of the paper: the vehicle's heading (yaw), eq. (26)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uvms._validation import FloatArray
+from uvms.model.state import State
+from uvms.tasks.base import Task
+
+__all__ = ["Heading"]
+
+
+class Heading(Task):
+    """Yaw of the vehicle, ``sigma_1 = psi`` (rad).
+
+    Eq. (26): ``J_1 = [0_{1x3}, [0 0 1] J_ko^-1, 0_{1xn}]`` with ``J_ko^-1 = T(Theta)``
+    (Fossen), so ``sigma_dot_1 = (s_phi q + c_phi r) / c_theta``.
+
+    Args:
+        target: ``[yaw]`` in rad.
+    """
+
+    dim = 1
+    angular = (True,)
+    default_name = "heading"
+
+    def value(self, state: State) -> FloatArray:
+        return state.rpy[2:3].copy()
+
+    def jacobian(self, state: State) -> FloatArray:
+        J = np.zeros((1, state.robot.dof))
+        J[0, 3:6] = state.euler_rate_matrix[2]
+        return J

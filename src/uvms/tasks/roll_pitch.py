@@ -1,0 +1,34 @@
+"""Task 3 of the paper: roll and pitch of the vehicle, eq. (29)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uvms._validation import FloatArray
+from uvms.model.state import State
+from uvms.tasks.base import Task
+
+__all__ = ["RollPitch"]
+
+
+class RollPitch(Task):
+    """Roll and pitch, ``sigma_3 = [phi, theta]`` (rad).
+
+    Eq. (29): ``J_3 = [0_{2x3}, [[1 0 0], [0 1 0]] J_ko^-1, 0_{2xn}]``. The paper writes
+    ``[psi theta]``; both mean roll and pitch (CONVENTIONS.md).
+
+    Args:
+        target: ``[roll, pitch]`` in rad.
+    """
+
+    dim = 2
+    angular = (True, True)
+    default_name = "roll_pitch"
+
+    def value(self, state: State) -> FloatArray:
+        return state.rpy[:2].copy()
+
+    def jacobian(self, state: State) -> FloatArray:
+        J = np.zeros((2, state.robot.dof))
+        J[:, 3:6] = state.euler_rate_matrix[:2]
+        return J

@@ -1,0 +1,34 @@
+"""The vehicle's full attitude as ZYX Euler angles."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uvms._validation import FloatArray
+from uvms.model.state import State
+from uvms.tasks.base import Task
+
+__all__ = ["VehicleAttitude"]
+
+
+class VehicleAttitude(Task):
+    """Roll, pitch and yaw, ``sigma = [phi, theta, psi]`` (rad).
+
+    ``J = [0_{3x3}, T(Theta), 0_{3xn}]``, ``T = J_ko^-1`` (eq. 27 corrected); singular at
+    pitch = +-90 deg, where :class:`uvms.errors.SingularityError` is raised.
+
+    Args:
+        target: ``[roll, pitch, yaw]`` in rad.
+    """
+
+    dim = 3
+    angular = (True, True, True)
+    default_name = "vehicle_attitude"
+
+    def value(self, state: State) -> FloatArray:
+        return state.rpy.copy()
+
+    def jacobian(self, state: State) -> FloatArray:
+        J = np.zeros((3, state.robot.dof))
+        J[:, 3:6] = state.euler_rate_matrix
+        return J
