@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from uvms._validation import FloatArray, as_vector, frozen
-from uvms.errors import ControlError, InputError
+from uvms.errors import ControlError
 from uvms.model.rotations import wrap_angle
 from uvms.model.state import State
 
@@ -40,6 +40,8 @@ class Task(ABC):
     dim: int = 0
     angular: tuple[bool, ...] = ()
     default_name: str = "task"
+    #: Names of the components of the task's error, for logs (e.g. ``("x", "y", "z")``).
+    components: tuple[str, ...] = ()
 
     def __init__(
         self, target: ArrayLike, k1: float = 1.0, k2: float = 1.0, name: str | None = None
@@ -76,12 +78,31 @@ class Task(ABC):
             state: The robot's state.
             sigma_d: The desired value; defaults to :attr:`target`.
         """
-        desired = self._target if sigma_d is None else np.asarray(sigma_d, dtype=np.float64)
-        e = desired - self.value(state)
+        desired = (
+            self._target if sigma_d is None else as_vector(sigma_d, f"{self.name}.sigma_d", self.dim)
+        )
+        return self.difference(desired, self.value(state))
+
+    def difference(self, a: ArrayLike, b: ArrayLike) -> FloatArray:
+        """``a - b`` in the task's space (angle components wrapped to (-pi, pi])."""
+        d = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
         if any(self.angular):
             mask = np.asarray(self.angular)
-            e[mask] = wrap_angle(e[mask])
-        return e
+            d[mask] = wrap_angle(d[mask])
+        return d
+
+    def reference(self, start: ArrayLike, s: float, s_dot: float) -> tuple[FloatArray, FloatArray]:
+        """Reference ``(sigma_d, sigma_dot_d)`` a fraction ``s`` of the way from ``start`` to the
+        target, moving at ``s_dot`` (1/s): ``sigma_0 + s delta`` and ``s_dot delta``.
+
+        Args:
+            start: ``sigma_0``, the task's value when it was assigned.
+            s: Progress in [0, 1] (see :class:`uvms.simulation.profiles.Profile`).
+            s_dot: Rate of progress, 1/s.
+        """
+        sigma_0 = np.asarray(start, dtype=np.float64)
+        delta = self.difference(self._target, sigma_0)
+        return sigma_0 + s * delta, s_dot * delta
 
     def command(
         self,
@@ -100,11 +121,7 @@ class Task(ABC):
         """
         v = self.k2 * self.error(state, sigma_d)
         if sigma_dot_d is not None:
-            rate = np.asarray(sigma_dot_d, dtype=np.float64)
-            if rate.shape != (self.dim,):
-                raise InputError(
-                    f"{self.name}.sigma_dot_d: expected shape ({self.dim},), got {rate.shape}"
-                )
+            rate = as_vector(sigma_dot_d, f"{self.name}.sigma_dot_d", self.dim)
             v = v + self.k1 * rate
         return self.jacobian(state), v
 

@@ -23,6 +23,7 @@ class Depth(Task):
     dim = 1
     angular = (False,)
     default_name = "depth"
+    components = ("z",)
 
     def value(self, state: State) -> FloatArray:
         return state.position[2:3].copy()

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import numpy as np
 from numpy.typing import ArrayLike
 
-from uvms._validation import FloatArray
-from uvms.model.rotations import euler_from_rotation, rotation_from_euler, so3_log
+from uvms._validation import FloatArray, as_vector
+from uvms.model.rotations import euler_from_rotation, rotation_from_euler, so3_exp, so3_log
 from uvms.model.state import State
 from uvms.tasks.base import Task
 
@@ -36,13 +35,23 @@ class GrasperOrientation(Task):
     dim = 3
     angular = (True, True, True)
     default_name = "grasper_orientation"
+    components = ("rx", "ry", "rz")
 
     def value(self, state: State) -> FloatArray:
         return euler_from_rotation(state.grasper_pose[:3, :3])
 
     def error(self, state: State, sigma_d: ArrayLike | None = None) -> FloatArray:
-        desired = self.target if sigma_d is None else np.asarray(sigma_d, dtype=np.float64)
+        desired = (
+            self.target if sigma_d is None else as_vector(sigma_d, f"{self.name}.sigma_d", self.dim)
+        )
         return orientation_error(rotation_from_euler(desired), state.grasper_pose[:3, :3])
 
     def jacobian(self, state: State) -> FloatArray:
         return state.grasper_jacobians[1].copy()
+
+    def reference(self, start: ArrayLike, s: float, s_dot: float) -> tuple[FloatArray, FloatArray]:
+        """Geodesic on SO(3): ``R(s) = R_0 exp(s w)``, ``w = log(R_0^T R_d)``; the rate is the
+        world angular velocity ``s_dot R_0 w`` (rad/s)."""
+        R_0 = rotation_from_euler(start)
+        w = so3_log(R_0.T @ rotation_from_euler(self.target))
+        return euler_from_rotation(R_0 @ so3_exp(s * w)), s_dot * (R_0 @ w)

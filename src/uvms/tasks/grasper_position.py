@@ -22,6 +22,7 @@ class GrasperPosition(Task):
     dim = 3
     angular = (False, False, False)
     default_name = "grasper_position"
+    components = ("x", "y", "z")
 
     def value(self, state: State) -> FloatArray:
         return state.grasper_in_world.copy()

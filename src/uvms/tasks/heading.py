@@ -24,6 +24,7 @@ class Heading(Task):
     dim = 1
     angular = (True,)
     default_name = "heading"
+    components = ("yaw",)
 
     def value(self, state: State) -> FloatArray:
         return state.rpy[2:3].copy()

@@ -34,6 +34,7 @@ class JointConfiguration(Task):
         name: str | None = None,
     ) -> None:
         self.dim = int(np.size(target))
+        self.components = tuple(f"theta_{i + 1}" for i in range(self.dim))
         super().__init__(target, k1=k1, k2=k2, name=name)
 
     def value(self, state: State) -> FloatArray:

@@ -24,6 +24,7 @@ class RollPitch(Task):
     dim = 2
     angular = (True, True)
     default_name = "roll_pitch"
+    components = ("roll", "pitch")
 
     def value(self, state: State) -> FloatArray:
         return state.rpy[:2].copy()

@@ -24,6 +24,7 @@ class VehicleAttitude(Task):
     dim = 3
     angular = (True, True, True)
     default_name = "vehicle_attitude"
+    components = ("roll", "pitch", "yaw")
 
     def value(self, state: State) -> FloatArray:
         return state.rpy.copy()

@@ -23,6 +23,7 @@ class VehiclePosition(Task):
     dim = 3
     angular = (False, False, False)
     default_name = "vehicle_position"
+    components = ("x", "y", "z")
 
     def value(self, state: State) -> FloatArray:
         return state.position.copy()

@@ -1,0 +1,28 @@
+"""Missions and their closed-loop kinematic simulation (paper section IV)."""
+
+from uvms.simulation.activation import Activation
+from uvms.simulation.mission import (
+    Mission,
+    TaskSpec,
+    bundled_missions,
+    load_mission,
+    mission_from_dict,
+)
+from uvms.simulation.profiles import PROFILE_SHAPES, Profile
+from uvms.simulation.result import Log, Result, log_columns
+from uvms.simulation.simulate import simulate
+
+__all__ = [
+    "PROFILE_SHAPES",
+    "Activation",
+    "Log",
+    "Mission",
+    "Profile",
+    "Result",
+    "TaskSpec",
+    "bundled_missions",
+    "load_mission",
+    "log_columns",
+    "mission_from_dict",
+    "simulate",
+]
