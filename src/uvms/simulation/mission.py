@@ -107,6 +107,8 @@ class _MissionSchema(StrictModel):
     limits: _LimitsSchema = _LimitsSchema()
     tasks: list[_TaskSchema]
     success_tolerance_m: float = 0.01
+    # Ranges for `uvms campaign`, validated by uvms.simulation.campaign.
+    campaign: dict[str, Any] | None = None
 
     @model_validator(mode="after")
     def _times(self) -> _MissionSchema:
