@@ -1,23 +1,66 @@
 """uvms: robust multi-task (task-priority) kinematic control of underwater vehicle-manipulator
 systems, after Tang, Wang, Wang and Tan, "Robust Iterative Multi-Task Control of the Underwater
-Biomimetic Vehicle-Manipulator System"."""
+Biomimetic Vehicle-Manipulator System".
+
+Layout: ``uvms.model`` (kinematics), ``uvms.tasks``, ``uvms.control`` (pseudo-inverses and
+priority schemes), ``uvms.simulation`` (missions), ``uvms.viz`` (figures), ``uvms.cli``.
+"""
 
 from uvms import tasks
+from uvms.control.controller import Controller
+from uvms.control.damping import (
+    BellDamping,
+    ChiaveriniDamping,
+    ConstantDamping,
+    DampingRule,
+    NakamuraDamping,
+    NoDamping,
+)
+from uvms.control.diagnostics import priority_diagnostics
+from uvms.control.pinv import null_space_projector, pinv
+from uvms.control.priority import METHODS, task_priority, task_priority_contributions
 from uvms.errors import ConfigError, ControlError, InputError, SingularityError, UvmsError
 from uvms.model import Robot, State, bundled_robots, load_robot
+from uvms.simulation import (
+    Mission,
+    Result,
+    bundled_missions,
+    load_mission,
+    mission_from_dict,
+    simulate,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "METHODS",
+    "BellDamping",
+    "ChiaveriniDamping",
     "ConfigError",
+    "ConstantDamping",
     "ControlError",
+    "Controller",
+    "DampingRule",
     "InputError",
+    "Mission",
+    "NakamuraDamping",
+    "NoDamping",
+    "Result",
     "Robot",
     "SingularityError",
     "State",
     "UvmsError",
     "__version__",
+    "bundled_missions",
     "bundled_robots",
+    "load_mission",
     "load_robot",
+    "mission_from_dict",
+    "null_space_projector",
+    "pinv",
+    "priority_diagnostics",
+    "simulate",
+    "task_priority",
+    "task_priority_contributions",
     "tasks",
 ]

@@ -13,6 +13,8 @@ from uvms.errors import UvmsError
 #: Subcommand name -> "module:attribute" of its click command (imported on first use).
 COMMANDS: dict[str, str] = {
     "model": "uvms.cli.model_cmd:model",
+    "run": "uvms.cli.run_cmd:run",
+    "compare": "uvms.cli.compare_cmd:compare",
 }
 
 

@@ -1,0 +1,88 @@
+"""``uvms compare [MISSION]``: run one mission under every priority method, side by side."""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+from typing import Any
+
+import click
+import numpy as np
+
+from uvms._io import atomic_output_dir
+from uvms.control.priority import METHODS
+from uvms.simulation.mission import load_mission
+from uvms.simulation.result import Result
+from uvms.simulation.simulate import simulate
+
+COLUMNS: tuple[tuple[str, str], ...] = (
+    ("method", "method"),
+    ("yaw_settle_time_s", "yaw settle (s)"),
+    ("position_settle_time_s", "grasper settle (s)"),
+    ("final_grasper_error_m", "final grasper error (m)"),
+    ("max_abs_roll_deg", "max |roll| (deg)"),
+    ("max_abs_pitch_deg", "max |pitch| (deg)"),
+    ("max_final_joint_error_deg", "max final joint error (deg)"),
+    ("max_zeta_norm", "max ||zeta||"),
+    ("wall_time_s", "wall time (s)"),
+)
+
+
+def comparison_rows(results: dict[str, Result]) -> list[dict[str, Any]]:
+    """One row of comparison numbers per method."""
+    rows = []
+    for method, result in results.items():
+        s = result.summary
+        joint = s.get("final_joint_error_deg")
+        row = {k: s.get(k) for k, _ in COLUMNS}
+        row["method"] = method
+        row["max_final_joint_error_deg"] = None if joint is None else float(np.max(np.abs(joint)))
+        rows.append(row)
+    return rows
+
+
+def _fmt(value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.3g}"
+    return str(value)
+
+
+def markdown_table(rows: list[dict[str, Any]]) -> str:
+    """The comparison as a markdown table."""
+    head = "| " + " | ".join(title for _, title in COLUMNS) + " |"
+    rule = "|" + "|".join("---" for _ in COLUMNS) + "|"
+    body = ["| " + " | ".join(_fmt(r[k]) for k, _ in COLUMNS) + " |" for r in rows]
+    return "\n".join([head, rule, *body]) + "\n"
+
+
+@click.command()
+@click.argument("mission", default="paper-grasp")
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Output folder (default: runs/<mission name>-compare/).",
+)
+def compare(mission: str, out: Path | None) -> None:
+    """Run MISSION under each priority method; write compare.md, compare.csv, compare.png."""
+    m = load_mission(mission)
+    results = {method: simulate(m, method=method) for method in METHODS}
+    rows = comparison_rows(results)
+    table = markdown_table(rows)
+    folder = out if out is not None else Path("runs") / f"{m.name}-compare"
+    with atomic_output_dir(folder) as tmp:
+        (tmp / "compare.md").write_text(f"# {m.name}: priority methods compared\n\n{table}")
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=[k for k, _ in COLUMNS])
+        writer.writeheader()
+        writer.writerows(rows)
+        (tmp / "compare.csv").write_text(buf.getvalue())
+        from uvms.viz.figures import compare_figure
+
+        compare_figure(results, tmp / "compare.png")
+    click.echo(table)
+    click.echo(f"outputs: {folder}/")

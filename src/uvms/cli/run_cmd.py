@@ -1,0 +1,67 @@
+"""``uvms run [MISSION] [--out DIR] [--method M]``: run a mission and write its outputs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+from tqdm import tqdm
+
+from uvms.control.priority import METHODS
+from uvms.simulation.mission import load_mission
+from uvms.simulation.simulate import simulate
+
+DEFAULT_MISSION = "paper-grasp"
+
+
+def format_summary(summary: dict[str, object]) -> str:
+    """The summary as aligned ``key: value`` lines."""
+    width = max(len(k) for k in summary)
+    lines = []
+    for key, value in summary.items():
+        if isinstance(value, float):
+            text = f"{value:.6g}"
+        elif isinstance(value, list):
+            text = "[" + ", ".join(f"{v:.4g}" for v in value) + "]"
+        else:
+            text = str(value)
+        lines.append(f"  {key:<{width}}  {text}")
+    return "\n".join(lines)
+
+
+@click.command()
+@click.argument("mission", default=DEFAULT_MISSION)
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Output folder (default: runs/<mission name>/).",
+)
+@click.option(
+    "--method",
+    type=click.Choice(METHODS),
+    default=None,
+    help="Override the mission file's priority method.",
+)
+@click.option("--figures/--no-figures", default=True, help="Write the paper's figures.")
+@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
+def run(mission: str, out: Path | None, method: str | None, figures: bool, progress: bool) -> None:
+    """Run MISSION (a bundled name such as paper-grasp, or a .toml file).
+
+    Writes log.csv, summary.json and fig3..fig6 PNGs, atomically, into the output folder.
+    """
+    m = load_mission(mission)
+    bar = tqdm(total=m.steps, unit="step", desc=m.name, disable=not progress, leave=False)
+
+    def tick(step: int, _total: int) -> None:
+        bar.update(step - bar.n)
+
+    try:
+        result = simulate(m, method=method, progress=tick)
+    finally:
+        bar.close()
+    folder = result.save(out if out is not None else Path("runs") / m.name, figures=figures)
+    click.echo(f"mission {m.name} ({result.summary['method']}): {m.steps} steps")
+    click.echo(format_summary(result.summary))
+    click.echo(f"outputs: {folder}/")
