@@ -74,7 +74,10 @@ def validate(model: type[M], data: Any, path: str | None) -> M:
         if err["type"] == "extra_forbidden":
             msg = "unknown key"
         elif err["type"] == "missing":
-            msg = "missing required key"
+            # A missing position of a fixed-length array is a too-short array, not a key.
+            loc = tuple(err["loc"])
+            too_short = bool(loc) and isinstance(loc[-1], int)
+            msg = "missing entry (array too short)" if too_short else "missing required key"
         elif "input" in err and err["type"] != "missing":
             msg = f"{msg} (got {err['input']!r})"
         raise ConfigError(msg, path=path, key=key or None) from None

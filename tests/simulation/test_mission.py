@@ -80,7 +80,7 @@ def test_unknown_mission_name_lists_the_bundled_ones() -> None:
 
 def test_missing_mission_file_names_the_file(tmp_path: Path) -> None:
     path = tmp_path / "absent.toml"
-    with pytest.raises(ConfigError, match="absent.toml"):
+    with pytest.raises(ConfigError, match=r"absent\.toml"):
         uvms.load_mission(path)
 
 

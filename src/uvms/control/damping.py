@@ -89,10 +89,17 @@ def _check_positive(cls: str, field: str, value: float) -> float:
 
 
 def _damped_gains(s: FloatArray, lam2: FloatArray | float) -> FloatArray:
-    """Return ``s / (s^2 + lam2)``, with 0 where the denominator is 0 (``s = lam2 = 0``)."""
-    den = s * s + lam2
+    """Return ``s / (s^2 + lam2)``: exactly ``1/s`` where ``lam2 = 0``, and 0 where ``s = 0``."""
     out = np.zeros_like(s)
-    np.divide(s, den, out=out, where=den > 0.0)
+    if isinstance(lam2, float):
+        if lam2 > 0.0:
+            return s / (s * s + lam2)
+        np.divide(1.0, s, out=out, where=s > 0.0)
+        return out
+    undamped = lam2 == 0.0
+    num = np.where(undamped, 1.0, s)
+    den = np.where(undamped, s, s * s + lam2)
+    np.divide(num, den, out=out, where=den > 0.0)
     return out
 
 
@@ -220,7 +227,7 @@ class BellDamping(DampingRule):
     def damping_squared(self, s: FloatArray) -> FloatArray:
         """Return ``lambda_i^2 = lambda_max^2 (1 - (s_i/epsilon)^2)^2`` on ``s_i < epsilon``."""
         u = (s / self.epsilon) ** 2
-        return np.where(u < 1.0, self.lambda_max**2 * (1.0 - u) ** 2, 0.0)
+        return self.lambda_max**2 * np.square(np.maximum(1.0 - u, 0.0))
 
     def inverse_gains(self, s: FloatArray) -> FloatArray:
         """Return ``s_i / (s_i^2 + lambda_i^2)`` (exactly ``1/s_i`` for ``s_i >= epsilon``)."""

@@ -25,7 +25,7 @@ from uvms.control.damping import (
     rank_threshold,
     resolve_damping,
 )
-from uvms.errors import ControlError
+from uvms.errors import ControlError, InputError
 
 __all__ = ["Metric", "make_metric", "null_space_projector", "pinv"]
 
@@ -99,15 +99,26 @@ def make_metric(weights: ArrayLike | None, n: int) -> Metric:
 def check_jacobian(J: ArrayLike, name: str = "J", n: int | None = None) -> FloatArray:
     """Return ``J`` as a finite (m, n) float matrix (m may be 0).
 
+    Args:
+        J: The Jacobian.
+        name: Argument name used in error messages.
+        n: Expected number of columns, or ``None`` for any.
+
     Raises:
-        InputError: If ``J`` is not a finite 2-D matrix.
-        ControlError: If ``J`` has no column or not ``n`` columns.
+        InputError: If ``J`` is not a finite 2-D matrix, or not ``n`` columns.
+        ControlError: If ``J`` has no column.
     """
-    arr = as_matrix(J, name, (None, None))
+    try:
+        ndim = np.ndim(J)
+    except ValueError:  # ragged nested sequences
+        ndim = -1
+    if ndim != 2:
+        cols = "n" if n is None else str(n)
+        shape = np.shape(J) if ndim >= 0 else "ragged"
+        raise InputError(f"{name}: expected a 2-D matrix of shape (m, {cols}), got shape {shape}")
+    arr = as_matrix(J, name, (None, n))
     if arr.shape[1] == 0:
         raise ControlError(f"{name}: expected at least one column, got shape {arr.shape}")
-    if n is not None and arr.shape[1] != n:
-        raise ControlError(f"{name}: expected {n} columns (shape (m, {n})), got shape {arr.shape}")
     return arr
 
 

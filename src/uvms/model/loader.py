@@ -10,10 +10,10 @@ from __future__ import annotations
 import math
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, Strict, field_validator, model_validator
 
 from uvms._config import StrictModel, read_toml, validate
 from uvms.errors import ConfigError, InputError
@@ -22,9 +22,11 @@ from uvms.model.rotations import rotation_from_euler
 
 __all__ = ["bundled_robots", "load_robot", "robot_from_dict"]
 
-Row4 = tuple[float, float, float, float]
-Pair = tuple[float, float]
-Triple = tuple[float, float, float]
+# Numbers are strict: an int or a float, never a string ("67") or a boolean coerced to one.
+Num = Annotated[float, Strict()]
+Row4 = tuple[Num, Num, Num, Num]
+Pair = tuple[Num, Num]
+Triple = tuple[Num, Num, Num]
 
 
 class _MountSchema(StrictModel):
@@ -49,8 +51,8 @@ class _ArmSchema(StrictModel):
     joint_names: list[str] | None = None
     position_limits_deg: list[Pair] | None = None
     position_limits_rad: list[Pair] | None = None
-    velocity_limits_deg_s: list[float] | None = None
-    velocity_limits_rad_s: list[float] | None = None
+    velocity_limits_deg_s: list[Num] | None = None
+    velocity_limits_rad_s: list[Num] | None = None
 
     @field_validator("dh_deg_mm", "dh", mode="before")
     @classmethod
@@ -174,7 +176,26 @@ def robot_from_dict(data: dict[str, Any], path: str | None = None) -> Robot:
         key, _, msg = text.partition(": ")
         if not msg:
             key, msg = "arm", text
+        key = _file_key(schema, key)
         raise ConfigError(msg, path=path, key=key) from None
+
+
+def _file_key(s: _RobotSchema, key: str) -> str:
+    """The file key behind a :class:`Robot` argument named in an InputError."""
+    arm = s.arm
+    if key == "joint_limits":
+        deg = arm.position_limits_deg is not None
+        return "arm.position_limits_deg" if deg else "arm.position_limits_rad"
+    if key == "joint_velocity_limits":
+        deg = arm.velocity_limits_deg_s is not None
+        return "arm.velocity_limits_deg_s" if deg else "arm.velocity_limits_rad_s"
+    if key == "vehicle_velocity_limits":
+        return "vehicle"
+    if key == "dh":
+        return "arm.dh_deg_mm" if arm.dh_deg_mm is not None else "arm.dh"
+    if key == "joint_names":
+        return "arm.joint_names"
+    return key
 
 
 def bundled_robots() -> list[str]:

@@ -152,7 +152,7 @@ class Robot:
         return self.grasper_pose(q)[:3, 3]
 
     def frames_in_world(self, q: ArrayLike) -> FloatArray:
-        """(n+3, 3) points for drawing: body origin, arm frames 0..n origins, in world, m."""
+        """(n+2, 3) points for drawing: body origin, arm frames 0..n origins, in world, m."""
         qv = self.check_q(q)
         T_wb = self.vehicle_transform(qv)
         T_w0 = T_wb @ self.mount

@@ -123,7 +123,8 @@ def euler_from_rotation(R: ArrayLike) -> FloatArray:
     else:
         roll = 0.0
         yaw = math.atan2(-m[0, 1], m[1, 1])
-    return np.array([roll, pitch, yaw])
+    # atan2 returns -pi for a -0.0 or -1e-16 sine: fold onto +pi to honour (-pi, pi].
+    return np.array([float(wrap_angle(roll)), pitch, float(wrap_angle(yaw))])
 
 
 def rotation_from_quaternion(quat: ArrayLike) -> FloatArray:

@@ -15,13 +15,18 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from uvms._config import StrictModel, read_toml, validate
-from uvms._validation import FloatArray, frozen
+from uvms._validation import FloatArray, as_vector, frozen
 from uvms.control.damping import DampingRule, resolve_damping
 from uvms.control.priority import METHODS
 from uvms.errors import ConfigError, InputError, UvmsError
 from uvms.model.loader import load_robot
 from uvms.model.robot import Robot
 from uvms.simulation.activation import Activation
+from uvms.simulation.disturbances import (
+    Disturbances,
+    DisturbancesSchema,
+    disturbances_from_schema,
+)
 from uvms.simulation.profiles import Profile
 from uvms.tasks import TASK_TYPES, Task
 
@@ -70,6 +75,8 @@ class _InitialSchema(StrictModel):
 
 class _ObjectSchema(StrictModel):
     position_m: Vec3
+    # Optional constant world-frame velocity: the object moves linearly (docs/robustness.md).
+    velocity_m_s: Vec3 | None = None
 
 
 class _DampingSchema(StrictModel):
@@ -107,6 +114,8 @@ class _MissionSchema(StrictModel):
     limits: _LimitsSchema = _LimitsSchema()
     tasks: list[_TaskSchema]
     success_tolerance_m: float = 0.01
+    # Optional current, sensor noise and faults (uvms.simulation.disturbances).
+    disturbances: DisturbancesSchema | None = None
     # Ranges for `uvms campaign`, validated by uvms.simulation.campaign.
     campaign: dict[str, Any] | None = None
 
@@ -128,6 +137,8 @@ class TaskSpec:
     task: Task
     profile: Profile = field(default_factory=Profile)
     activation: Activation = field(default_factory=Activation)
+    #: The target is the object's position (``target = "object"``): it follows a moving object.
+    follows_object: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,6 +161,8 @@ class Mission:
         success_tolerance_m: Grasper-to-object distance that counts as reached, m.
         description: Free text.
         source: The file it was loaded from, if any.
+        object_velocity: (3,) world-frame velocity of a moving object, m/s, or ``None``.
+        disturbances: Current, sensor noise and faults, or ``None`` (none).
     """
 
     name: str
@@ -167,6 +180,8 @@ class Mission:
     success_tolerance_m: float = 0.01
     description: str = ""
     source: str | None = None
+    object_velocity: FloatArray | None = None
+    disturbances: Disturbances | None = None
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -183,6 +198,9 @@ class Mission:
             self.robot.velocity_limits if self.velocity_limits is None else self.velocity_limits
         )
         object.__setattr__(self, "velocity_limits", frozen(np.array(limits, dtype=float)))
+        if self.object_velocity is not None:
+            velocity = as_vector(self.object_velocity, "object_velocity", 3)
+            object.__setattr__(self, "object_velocity", frozen(velocity))
 
     @property
     def steps(self) -> int:
@@ -235,7 +253,9 @@ def _task_from(spec: _TaskSchema, index: int, m: _MissionSchema, robot: Robot) -
         activation = Activation(**spec.activation.model_dump())
     except UvmsError as exc:
         raise ConfigError(str(exc), key=key) from None
-    return TaskSpec(task=task, profile=profile, activation=activation)
+    return TaskSpec(
+        task=task, profile=profile, activation=activation, follows_object=spec.target == "object"
+    )
 
 
 def _need(value: Any, key: str, length: int | None) -> Any:
@@ -309,6 +329,13 @@ def mission_from_dict(data: dict[str, Any], path: str | None = None) -> Mission:
         if np.any(limits <= 0):
             raise ConfigError("velocity limits must be > 0", key="limits")
         specs = tuple(_task_from(t, i, m, robot) for i, t in enumerate(m.tasks))
+        disturbances = None
+        if m.disturbances is not None:
+            try:
+                disturbances = disturbances_from_schema(m.disturbances, n)
+            except InputError as exc:
+                key, _, msg = str(exc).partition(": ")
+                raise ConfigError(msg, path=path, key=key) from None
         return Mission(
             name=m.name,
             robot=robot,
@@ -325,6 +352,10 @@ def mission_from_dict(data: dict[str, Any], path: str | None = None) -> Mission:
             success_tolerance_m=m.success_tolerance_m,
             description=m.description,
             source=path,
+            object_velocity=(
+                None if m.object.velocity_m_s is None else np.array(m.object.velocity_m_s)
+            ),
+            disturbances=disturbances,
         )
     except ConfigError as exc:
         if exc.path is None and path is not None:

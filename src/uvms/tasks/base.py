@@ -79,7 +79,9 @@ class Task(ABC):
             sigma_d: The desired value; defaults to :attr:`target`.
         """
         desired = (
-            self._target if sigma_d is None else as_vector(sigma_d, f"{self.name}.sigma_d", self.dim)
+            self._target
+            if sigma_d is None
+            else as_vector(sigma_d, f"{self.name}.sigma_d", self.dim)
         )
         return self.difference(desired, self.value(state))
 

@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from uvms._validation import FloatArray
+from uvms.errors import InputError
 from uvms.model.state import State
 from uvms.tasks.base import Task
 
@@ -20,7 +21,12 @@ class JointConfiguration(Task):
 
     Args:
         target: (n,) joint angles, rad.
-        n_joints: n; defaults to ``len(target)``.
+        n_joints: n; defaults to ``len(target)``. When given, a target of another length
+            raises :class:`uvms.errors.InputError`.
+
+    Raises:
+        InputError: If the target is empty, or (from :meth:`value`, :meth:`error`,
+            :meth:`jacobian`) if the robot's joint count differs from the target's.
     """
 
     angular = ()
@@ -32,15 +38,30 @@ class JointConfiguration(Task):
         k1: float = 1.0,
         k2: float = 1.0,
         name: str | None = None,
+        *,
+        n_joints: int | None = None,
     ) -> None:
-        self.dim = int(np.size(target))
+        self.dim = int(np.size(target)) if n_joints is None else int(n_joints)
+        if self.dim < 1:
+            raise InputError(
+                f"{name or self.default_name}.target: expected at least one joint, got {self.dim}"
+            )
         self.components = tuple(f"theta_{i + 1}" for i in range(self.dim))
         super().__init__(target, k1=k1, k2=k2, name=name)
 
+    def _check_robot(self, state: State) -> None:
+        if state.robot.n_joints != self.dim:
+            raise InputError(
+                f"{self.name}: the target has {self.dim} joints but robot "
+                f"{state.robot.name!r} has {state.robot.n_joints}"
+            )
+
     def value(self, state: State) -> FloatArray:
+        self._check_robot(state)
         return state.joints.copy()
 
     def jacobian(self, state: State) -> FloatArray:
+        self._check_robot(state)
         n = state.robot.n_joints
         J = np.zeros((n, state.robot.dof))
         J[:, 6:] = np.eye(n)
