@@ -46,10 +46,21 @@ def format_summary(summary: dict[str, object]) -> str:
 )
 @click.option("--figures/--no-figures", default=True, help="Write the paper's figures.")
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
-def run(mission: str, out: Path | None, method: str | None, figures: bool, progress: bool) -> None:
+@click.option(
+    "--replay", is_flag=True, default=False, help="Also write replay.gif (3-D animation)."
+)
+def run(
+    mission: str,
+    out: Path | None,
+    method: str | None,
+    figures: bool,
+    progress: bool,
+    replay: bool,
+) -> None:
     """Run MISSION (a bundled name such as paper-grasp, or a .toml file).
 
-    Writes log.csv, summary.json and fig3..fig6 PNGs, atomically, into the output folder.
+    Writes log.csv, summary.json and fig3..fig6 PNGs (and replay.gif with --replay),
+    atomically, into the output folder.
     """
     m = load_mission(mission)
     bar = tqdm(total=m.steps, unit="step", desc=m.name, disable=not progress, leave=False)
@@ -62,6 +73,10 @@ def run(mission: str, out: Path | None, method: str | None, figures: bool, progr
     finally:
         bar.close()
     folder = result.save(out if out is not None else Path("runs") / m.name, figures=figures)
+    if replay:
+        from uvms.viz.replay import save_replay
+
+        save_replay(result, folder / "replay.gif")
     click.echo(f"mission {m.name} ({result.summary['method']}): {m.steps} steps")
     click.echo(format_summary(result.summary))
     click.echo(f"outputs: {folder}/")

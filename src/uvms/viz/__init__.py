@@ -1,0 +1,19 @@
+"""Figures and animations of simulation results (headless: Agg, no pyplot state).
+
+- :func:`save_mission_figures` / :func:`mission_figures`: the paper's Figs. 3-6 for a run.
+- :func:`compare_figure`: task-error norms of several runs (e.g. one per priority method).
+- :func:`save_replay` / :func:`save_snapshot`: an animated GIF / a PNG of the 3-D scene.
+"""
+
+from uvms.viz.figures import FIGURE_FILES, compare_figure, mission_figures, save_mission_figures
+from uvms.viz.replay import save_replay, save_snapshot, scene_figure
+
+__all__ = [
+    "FIGURE_FILES",
+    "compare_figure",
+    "mission_figures",
+    "save_mission_figures",
+    "save_replay",
+    "save_snapshot",
+    "scene_figure",
+]

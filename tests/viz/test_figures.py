@@ -1,0 +1,210 @@
+"""The paper's figures (Figs. 3-6) and the method comparison: files, units, atomic writes."""
+
+from __future__ import annotations
+
+import dataclasses
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+import uvms.simulation as sim
+from uvms.errors import InputError
+from uvms.simulation import Activation, Result
+from uvms.viz import FIGURE_FILES, compare_figure, mission_figures, save_mission_figures
+from uvms.viz import figures as figures_module
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+JOINT_ASSIGNED_S = 1.0
+
+
+def _short_mission(duration: float = 2.0) -> sim.Mission:
+    """The paper mission, shortened; the joint task assigned at 1 s so Fig. 5d has a jump."""
+    mission = sim.load_mission("paper-grasp")
+    specs = list(mission.tasks)
+    specs[3] = dataclasses.replace(
+        specs[3], activation=Activation(when="after", after_s=JOINT_ASSIGNED_S)
+    )
+    return dataclasses.replace(mission, duration=duration, tasks=tuple(specs))
+
+
+@pytest.fixture(scope="module")
+def result() -> Result:
+    return sim.simulate(_short_mission())
+
+
+@pytest.fixture(scope="module")
+def partial_result() -> Result:
+    """A mission with the heading and grasper tasks only (no roll-pitch, no joint task)."""
+    mission = sim.load_mission("paper-grasp")
+    return sim.simulate(dataclasses.replace(mission, duration=0.5, tasks=mission.tasks[:2]))
+
+
+@pytest.fixture(scope="module")
+def figures(result: Result) -> dict[str, Figure]:
+    return mission_figures(result)
+
+
+def _png_size(path: Path) -> tuple[int, int]:
+    data = path.read_bytes()
+    assert data[:8] == PNG_SIGNATURE, f"{path.name} is not a PNG"
+    assert data[12:16] == b"IHDR"
+    width, height = struct.unpack(">II", data[16:24])
+    return width, height
+
+
+def _labels(fig: Figure) -> list[str]:
+    out = []
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        out += [ax.get_xlabel(), ax.get_ylabel()]
+        if hasattr(ax, "get_zlabel"):
+            out.append(ax.get_zlabel())
+    return [s for s in out if s]
+
+
+def _texts(fig: Figure) -> str:
+    parts = [t.get_text() for t in fig.findobj(match=lambda a: hasattr(a, "get_text"))]
+    return "\n".join(p for p in parts if isinstance(p, str))
+
+
+# -- saved files -----------------------------------------------------------------------------
+
+
+def test_save_mission_figures_writes_four_pngs(result: Result, tmp_path: Path) -> None:
+    paths = save_mission_figures(result, tmp_path / "figs")
+    assert [p.name for p in paths] == list(FIGURE_FILES.values())
+    for path in paths:
+        assert path.is_file()
+        width, height = _png_size(path)
+        assert 600 <= width <= 2500 and 400 <= height <= 2500, (path.name, width, height)
+        assert 20_000 < path.stat().st_size < 2_000_000
+    # Atomic write: nothing but the final files remain.
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == sorted(FIGURE_FILES.values())
+
+
+def test_result_save_includes_figures(result: Result, tmp_path: Path) -> None:
+    out = result.save(tmp_path / "run")
+    names = {p.name for p in out.iterdir()}
+    assert set(FIGURE_FILES.values()) <= names
+    assert {"log.csv", "summary.json"} <= names
+
+
+def test_failed_save_leaves_nothing(
+    result: Result, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def boom(*args: object, **kwargs: object) -> None:
+        raise RuntimeError("disk on fire")
+
+    monkeypatch.setattr(Figure, "savefig", boom)
+    with pytest.raises(RuntimeError):
+        save_mission_figures(result, tmp_path)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_atomic_replace_keeps_old_file_on_error(tmp_path: Path) -> None:
+    target = tmp_path / "a.png"
+    target.write_bytes(b"old")
+    with pytest.raises(ValueError), figures_module.atomic_path(target) as tmp:
+        tmp.write_bytes(b"half")
+        raise ValueError("interrupted")
+    assert target.read_bytes() == b"old"
+    assert [p.name for p in tmp_path.iterdir()] == ["a.png"]
+
+
+# -- content ---------------------------------------------------------------------------------
+
+
+def test_mission_figures_keys(figures: dict[str, Figure]) -> None:
+    assert set(figures) == set(FIGURE_FILES)
+    assert all(isinstance(f, Figure) for f in figures.values())
+
+
+@pytest.mark.parametrize("key", list(FIGURE_FILES))
+def test_every_axis_label_has_units(figures: dict[str, Figure], key: str) -> None:
+    fig = figures[key]
+    labels = _labels(fig)
+    assert labels, key
+    for label in labels:
+        assert "(m" in label or "(deg" in label or "(s" in label, (key, label)
+    for ax in fig.axes:
+        if ax.get_visible():
+            assert ax.get_title(loc="left") or ax.get_title(), key
+            assert ax.get_legend() is not None, key
+
+
+def test_fig3_is_ned_3d(figures: dict[str, Figure]) -> None:
+    (ax,) = figures["fig3_path"].axes
+    assert ax.name == "3d"
+    assert ax.get_zlabel() == "z (m, down)"
+    lo, hi = ax.get_zlim()
+    assert lo > hi, "z must increase downward (inverted axis)"
+    spans = np.array([np.ptp(ax.get_xlim()), np.ptp(ax.get_ylim()), abs(hi - lo)])
+    np.testing.assert_allclose(
+        ax.get_box_aspect() / ax.get_box_aspect()[0], spans / spans[0], rtol=1e-6
+    )
+
+
+def test_fig4_object_coordinates_dashed(result: Result, figures: dict[str, Figure]) -> None:
+    (ax,) = figures["fig4_grasper"].axes
+    dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    levels = sorted(float(ln.get_ydata()[0]) for ln in dashed)
+    np.testing.assert_allclose(levels, sorted(result.mission.object_position))
+    assert "time t (s)" == ax.get_xlabel()
+
+
+def test_fig5_units_and_assignment_line(figures: dict[str, Figure]) -> None:
+    axes = figures["fig5_task_errors"].axes
+    assert len(axes) == 4
+    units = [ax.get_ylabel() for ax in axes]
+    assert units == ["error (deg)", "error (m)", "error (deg)", "error (deg)"]
+    joints = axes[3]
+    vlines = [
+        ln for ln in joints.get_lines() if np.ptp(ln.get_xdata()) == 0 and len(ln.get_xdata()) == 2
+    ]
+    assert any(np.isclose(ln.get_xdata()[0], JOINT_ASSIGNED_S) for ln in vlines)
+    # Angles are plotted in degrees: the initial yaw error is atan2(2, 3) = 33.69 deg.
+    yaw = axes[0].get_lines()[0].get_ydata()
+    assert yaw[0] == pytest.approx(np.degrees(np.arctan2(2.0, 3.0)), abs=1e-6)
+
+
+def test_fig6_joint_targets_dashed(result: Result, figures: dict[str, Figure]) -> None:
+    ax = figures["fig6_configuration"].axes[2]
+    assert ax.get_ylabel() == "joint angle (deg)"
+    dashed = [float(ln.get_ydata()[0]) for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    np.testing.assert_allclose(sorted(dashed), sorted([0.0, 45.0, -60.0, 0.0]))
+
+
+def test_missing_tasks_get_a_note(partial_result: Result) -> None:
+    figs = mission_figures(partial_result)
+    fig5 = figs["fig5_task_errors"]
+    text = _texts(fig5)
+    assert text.count("not in this mission") == 2
+    for label in _labels(fig5):
+        assert "(m" in label or "(deg" in label or "(s" in label, label
+
+
+# -- comparison ------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def three_results() -> dict[str, Result]:
+    mission = _short_mission(duration=1.2)
+    return {m: sim.simulate(mission, method=m) for m in ("paper", "augmented", "classical")}
+
+
+def test_compare_figure_three_methods(three_results: dict[str, Result], tmp_path: Path) -> None:
+    path = compare_figure(three_results, tmp_path / "compare.png")
+    assert path == tmp_path / "compare.png"
+    width, height = _png_size(path)
+    assert width > 800 and height > 500
+    assert [p.name for p in tmp_path.iterdir()] == ["compare.png"]
+
+
+def test_compare_figure_needs_results(tmp_path: Path) -> None:
+    with pytest.raises(InputError):
+        compare_figure({}, tmp_path / "x.png")
+    assert list(tmp_path.iterdir()) == []
