@@ -1,0 +1,270 @@
+"""The task contract (uvms.tasks.base): targets, gains, command() and the registry."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import uvms
+from uvms.errors import ControlError, InputError
+from uvms.tasks import (
+    TASK_TYPES,
+    Depth,
+    GrasperOrientation,
+    GrasperPose,
+    GrasperPosition,
+    Heading,
+    JointConfiguration,
+    RollPitch,
+    Task,
+    VehicleAttitude,
+    VehiclePosition,
+)
+
+ALL_TYPES = sorted(TASK_TYPES)
+
+
+# -- registry -------------------------------------------------------------------------------
+def test_task_types_maps_each_mission_file_name_to_its_class():
+    assert uvms.tasks.TASK_TYPES == {
+        "heading": Heading,
+        "grasper_position": GrasperPosition,
+        "roll_pitch": RollPitch,
+        "joint_configuration": JointConfiguration,
+        "grasper_orientation": GrasperOrientation,
+        "grasper_pose": GrasperPose,
+        "vehicle_position": VehiclePosition,
+        "vehicle_attitude": VehicleAttitude,
+        "depth": Depth,
+    }
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_task_type_name_is_the_default_name_of_its_class(type_name, make_task):
+    cls = TASK_TYPES[type_name]
+    assert issubclass(cls, Task)
+    assert cls.default_name == type_name
+    assert make_task(type_name).name == type_name
+
+
+def test_task_base_class_is_abstract():
+    with pytest.raises(TypeError):
+        Task([0.0])  # type: ignore[abstract]
+
+
+@pytest.mark.parametrize(
+    ("type_name", "dim"),
+    [
+        ("heading", 1),
+        ("grasper_position", 3),
+        ("roll_pitch", 2),
+        ("grasper_orientation", 3),
+        ("grasper_pose", 6),
+        ("vehicle_position", 3),
+        ("vehicle_attitude", 3),
+        ("depth", 1),
+    ],
+)
+def test_task_dimension_and_jacobian_shape(type_name, dim, make_task, grid):
+    task = make_task(type_name)
+    state = grid.states[0]
+    assert task.dim == dim
+    assert task.value(state).shape == (dim,)
+    assert task.error(state).shape == (dim,)
+    assert task.jacobian(state).shape == (dim, grid.robot.dof)
+
+
+# -- command() ------------------------------------------------------------------------------
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_command_returns_jacobian_and_k1_rate_plus_k2_error_exactly(type_name, make_task, grid):
+    n = grid.robot.n_joints
+    rng = np.random.default_rng(7)
+    task = make_task(type_name, n, k1=0.7, k2=1.9)
+    for state in grid.states[:10]:
+        rate = rng.normal(size=task.dim)
+        J, v = task.command(state, sigma_dot_d=rate)
+        np.testing.assert_array_equal(J, task.jacobian(state))
+        np.testing.assert_array_equal(v, 0.7 * rate + 1.9 * task.error(state))
+        assert v.shape == (task.dim,)
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_command_without_rate_is_k2_times_error(type_name, make_task, grid):
+    task = make_task(type_name, grid.robot.n_joints, k1=3.0, k2=0.4)
+    for state in grid.states[:5]:
+        J, v = task.command(state)
+        np.testing.assert_array_equal(v, 0.4 * task.error(state))
+        np.testing.assert_array_equal(J, task.jacobian(state))
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_command_with_sigma_d_uses_it_instead_of_target(type_name, make_task, grid):
+    task = make_task(type_name, grid.robot.n_joints, k1=0.5, k2=2.0)
+    state = grid.states[3]
+    sigma_d = task.value(state) + 0.01 * np.arange(1, task.dim + 1)
+    rate = np.full(task.dim, 0.25)
+    _, v = task.command(state, sigma_d=sigma_d, sigma_dot_d=rate)
+    np.testing.assert_array_equal(v, 0.5 * rate + 2.0 * task.error(state, sigma_d))
+    assert not np.allclose(task.error(state, sigma_d), task.error(state))
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+@pytest.mark.parametrize("shape_kind", ["one_more", "one_less", "column", "scalar"])
+def test_command_rejects_wrong_shape_sigma_dot_d_with_input_error(
+    type_name, shape_kind, make_task, grid
+):
+    task = make_task(type_name, grid.robot.n_joints)
+    dim = task.dim
+    bad = {
+        "one_more": np.zeros(dim + 1),
+        "one_less": np.zeros(dim - 1),
+        "column": np.zeros((dim, 1)),
+        "scalar": np.float64(0.0),
+    }[shape_kind]
+    with pytest.raises(InputError, match="sigma_dot_d"):
+        task.command(grid.states[0], sigma_dot_d=bad)
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+@pytest.mark.parametrize("bad_value", [np.nan, np.inf])
+def test_command_rejects_non_finite_sigma_dot_d_with_input_error(
+    type_name, bad_value, make_task, grid
+):
+    task = make_task(type_name, grid.robot.n_joints)
+    rate = np.zeros(task.dim)
+    rate[-1] = bad_value
+    with pytest.raises(InputError, match=type_name):
+        task.command(grid.states[0], sigma_dot_d=rate)
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_error_and_command_reject_wrong_length_or_nan_sigma_d_with_input_error(
+    type_name, make_task, grid
+):
+    task = make_task(type_name, grid.robot.n_joints)
+    state = grid.states[0]
+    nan_d = np.zeros(task.dim)
+    nan_d[0] = np.nan
+    for bad in (np.zeros(task.dim + 1), np.zeros(task.dim + 2), nan_d):
+        with pytest.raises(InputError, match=type_name):
+            task.error(state, bad)
+        with pytest.raises(InputError, match=type_name):
+            task.command(state, sigma_d=bad)
+
+
+# -- gains ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+@pytest.mark.parametrize("gain", ["k1", "k2"])
+@pytest.mark.parametrize("bad", [-1e-12, -2.0, np.nan, np.inf, -np.inf])
+def test_negative_or_non_finite_gain_raises_control_error_naming_the_gain(
+    type_name, gain, bad, make_task
+):
+    with pytest.raises(ControlError, match=rf"{type_name}\.{gain}"):
+        make_task(type_name, **{gain: bad})
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_zero_gains_are_accepted_and_stored_as_floats(type_name, make_task):
+    task = make_task(type_name, k1=0, k2=0)
+    assert task.k1 == 0.0 and task.k2 == 0.0
+    assert type(task.k1) is float and type(task.k2) is float
+    assert (task.k1, task.k2) == (0.0, 0.0)
+    task = make_task(type_name)
+    assert (task.k1, task.k2) == (1.0, 1.0)
+
+
+# -- targets --------------------------------------------------------------------------------
+FIXED_DIM_TYPES = [t for t in ALL_TYPES if t != "joint_configuration"]
+
+
+@pytest.mark.parametrize("type_name", FIXED_DIM_TYPES)
+def test_wrong_length_target_raises_input_error_naming_the_task(type_name, sample_target):
+    cls = TASK_TYPES[type_name]
+    good = sample_target(type_name, 4)
+    for bad in ([*good, 0.0], good[:-1], [good]):
+        with pytest.raises(InputError, match="my_task_x"):
+            cls(bad, name="my_task_x")
+        with pytest.raises(InputError, match=type_name):
+            cls(bad)
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+@pytest.mark.parametrize("bad_value", [np.nan, np.inf, -np.inf])
+def test_non_finite_target_raises_input_error_naming_the_task(type_name, bad_value, sample_target):
+    cls = TASK_TYPES[type_name]
+    bad = sample_target(type_name, 4)
+    bad[-1] = bad_value
+    with pytest.raises(InputError, match="my_task_y"):
+        cls(bad, name="my_task_y")
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_non_numeric_target_raises_input_error(type_name, sample_target):
+    cls = TASK_TYPES[type_name]
+    bad: list[object] = list(sample_target(type_name, 4))
+    bad[0] = "north"
+    with pytest.raises(InputError, match=type_name):
+        cls(bad)
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_set_target_rejects_wrong_length_or_nan_and_keeps_the_old_target(type_name, make_task):
+    task = make_task(type_name, name="renamed")
+    before = task.target.copy()
+    nan_target = before.copy()
+    nan_target[0] = np.nan
+    for bad in (np.append(before, 1.0), before[:-1], nan_target):
+        with pytest.raises(InputError, match="renamed"):
+            task.set_target(bad)
+        np.testing.assert_array_equal(task.target, before)
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_target_is_read_only(type_name, make_task):
+    task = make_task(type_name)
+    assert not task.target.flags.writeable
+    with pytest.raises(ValueError, match="read-only"):
+        task.target[0] = 123.0
+    task.set_target(task.target + 0.5)
+    assert not task.target.flags.writeable
+    with pytest.raises(ValueError, match="read-only"):
+        task.target[0] = 123.0
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_target_is_a_copy_of_the_callers_array(type_name, sample_target):
+    given = np.array(sample_target(type_name, 4), dtype=float)
+    expected = given.copy()
+    task = TASK_TYPES[type_name](given)
+    given[:] = -7.0
+    np.testing.assert_array_equal(task.target, expected)
+    assert given.flags.writeable, "the caller's array must not be frozen"
+    assert task.target.dtype == np.float64
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_set_target_copies_the_callers_array(type_name, make_task):
+    task = make_task(type_name)
+    new = task.target + 0.25
+    expected = new.copy()
+    task.set_target(new)
+    np.testing.assert_array_equal(task.target, expected)
+    new[:] = 99.0
+    np.testing.assert_array_equal(task.target, expected)
+    assert new.flags.writeable
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_integer_target_is_stored_as_float64(type_name, sample_target):
+    ints = [int(np.rint(x)) for x in sample_target(type_name, 4)]
+    task = TASK_TYPES[type_name](ints)
+    assert task.target.dtype == np.float64
+    np.testing.assert_array_equal(task.target, np.array(ints, dtype=float))
+
+
+def test_custom_name_is_used_and_shown_in_repr(make_task):
+    task = make_task("heading", name="face_object", k1=0.5, k2=2.0)
+    assert task.name == "face_object"
+    text = repr(task)
+    assert text.startswith("Heading(")
+    assert "face_object" in text and "k1=0.5" in text and "k2=2.0" in text
