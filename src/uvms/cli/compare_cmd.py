@@ -21,10 +21,10 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("yaw_settle_time_s", "yaw settle (s)"),
     ("position_settle_time_s", "grasper settle (s)"),
     ("final_grasper_error_m", "final grasper error (m)"),
-    ("max_abs_roll_deg", "max |roll| (deg)"),
-    ("max_abs_pitch_deg", "max |pitch| (deg)"),
+    ("max_abs_roll_deg", "max abs roll (deg)"),
+    ("max_abs_pitch_deg", "max abs pitch (deg)"),
     ("max_final_joint_error_deg", "max final joint error (deg)"),
-    ("max_zeta_norm", "max ||zeta||"),
+    ("max_zeta_norm", "max norm of zeta"),
     ("wall_time_s", "wall time (s)"),
 )
 
