@@ -216,8 +216,9 @@ def _damping_from(schema: _DampingSchema | str) -> DampingRule:
     if isinstance(schema, str):
         return resolve_damping(schema)
     params = {k: v for k, v in schema.model_dump().items() if k != "rule" and v is not None}
-    base = resolve_damping(schema.rule)
-    return replace(base, **params)
+    base: Any = resolve_damping(schema.rule)  # a frozen dataclass
+    rule: DampingRule = replace(base, **params)
+    return rule
 
 
 def _task_from(spec: _TaskSchema, index: int, m: _MissionSchema, robot: Robot) -> TaskSpec:

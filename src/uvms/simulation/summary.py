@@ -6,6 +6,7 @@ import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from uvms._validation import FloatArray
 from uvms.model.rotations import wrap_angle
@@ -20,7 +21,7 @@ __all__ = ["settle_time", "summarize"]
 YAW_TOLERANCE_DEG = 1.0
 
 
-def settle_time(t: FloatArray, ok: FloatArray) -> float | None:
+def settle_time(t: FloatArray, ok: NDArray[np.bool_]) -> float | None:
     """First time after which ``ok`` holds for the rest of the run (``None`` if it ends false)."""
     if ok.size == 0 or not ok[-1]:
         return None
