@@ -1,0 +1,222 @@
+"""The compiled control step agrees with the NumPy reference (uvms.Controller) to 1e-10."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uvms import Controller, Robot, load_mission
+from uvms.control import (
+    METHODS,
+    BellDamping,
+    ChiaveriniDamping,
+    ConstantDamping,
+    DampingRule,
+    NakamuraDamping,
+    NoDamping,
+)
+from uvms.errors import ControlError, InputError, SingularityError
+from uvms.fast import FastController
+from uvms.model.rotations import PITCH_SINGULARITY_TOL
+from uvms.simulation import Mission
+from uvms.tasks import (
+    Depth,
+    GrasperOrientation,
+    GrasperPosition,
+    Heading,
+    JointConfiguration,
+    RollPitch,
+    Task,
+    VehicleAttitude,
+    VehiclePosition,
+)
+
+TOL = 1e-10
+N_RANDOM = 200
+
+
+@pytest.fixture(scope="module")
+def mission() -> Mission:
+    return load_mission("paper-grasp")
+
+
+def random_states(robot: Robot, count: int, seed: int, max_pitch: float = 1.4) -> np.ndarray:
+    """Random configurations: position in a 6 m box, any roll/yaw, |pitch| <= max_pitch."""
+    rng = np.random.default_rng(seed)
+    Q = np.empty((count, robot.dof))
+    Q[:, :3] = rng.uniform(-3.0, 3.0, (count, 3))
+    Q[:, 3] = rng.uniform(-math.pi, math.pi, count)
+    Q[:, 4] = rng.uniform(-max_pitch, max_pitch, count)
+    Q[:, 5] = rng.uniform(-math.pi, math.pi, count)
+    lim = np.clip(np.asarray(robot.joint_limits), -math.pi, math.pi)
+    Q[:, 6:] = rng.uniform(lim[:, 0], lim[:, 1], (count, robot.n_joints))
+    return Q
+
+
+def singular_states(robot: Robot) -> np.ndarray:
+    """Hand-picked hard states: stretched/folded arm, pitch near the Euler limit."""
+    near = math.acos(3.0 * PITCH_SINGULARITY_TOL)  # |cos(pitch)| = 3e-3, still allowed
+    rows = []
+    for pitch in (0.0, near, -near, 1.5):
+        for joints_deg in (
+            (0, 0, 0, 0),
+            (0, 0, -90, 0),  # link 3 offset cancelled: arm stretched
+            (0, 90, 0, 0),
+            (90, -90, 90, 180),
+            (0, 45, -60, 0),
+        ):
+            rows.append([0.1, -0.2, 0.3, 0.0, pitch, 0.5, *np.radians(joints_deg)])
+    return np.array(rows, dtype=float)
+
+
+def reference(robot: Robot, tasks: list[Task], method: str, **kw: object) -> Controller:
+    return Controller(robot, tasks, method, **kw)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_random_states_agree(mission: Mission, method: str) -> None:
+    fast = FastController.from_mission(mission, method)
+    ref = reference(
+        mission.robot,
+        [s.task for s in mission.tasks],
+        method,
+        damping=mission.damping,
+        weights=mission.weights,
+    )
+    Q = random_states(mission.robot, N_RANDOM, seed=11)
+    worst = 0.0
+    for q in Q:
+        worst = max(worst, float(np.max(np.abs(fast.step(q) - ref.solve(q)))))
+    assert worst <= TOL
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_references_and_activity_agree(mission: Mission, method: str) -> None:
+    """Time-varying references, planned rates and subsets of active tasks."""
+    tasks = [s.task for s in mission.tasks]
+    fast = FastController.from_mission(mission, method)
+    ref = reference(mission.robot, tasks, method, damping=mission.damping, weights=mission.weights)
+    rng = np.random.default_rng(5)
+    for q in random_states(mission.robot, 60, seed=12):
+        refs = {
+            t.name: (t.target + rng.normal(0, 0.5, t.dim), rng.normal(0, 0.3, t.dim)) for t in tasks
+        }
+        active = rng.random(len(tasks)) < 0.7
+        sd, sr = fast.pack_references(refs)
+        z_fast = fast.step(q, sd, sr, active)
+        z_ref = ref.solve(q, refs, list(active))
+        assert np.max(np.abs(z_fast - z_ref)) <= TOL
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_singular_states_agree(mission: Mission, method: str) -> None:
+    fast = FastController.from_mission(mission, method)
+    ref = reference(
+        mission.robot,
+        [s.task for s in mission.tasks],
+        method,
+        damping=mission.damping,
+        weights=mission.weights,
+    )
+    for q in singular_states(mission.robot):
+        np.testing.assert_allclose(fast.step(q), ref.solve(q), rtol=0, atol=TOL)
+
+
+RULES: list[DampingRule] = [
+    NoDamping(),
+    ConstantDamping(0.1),
+    BellDamping(),
+    BellDamping(epsilon=0.5, lambda_max=0.3),  # damping active on the tasks' own values
+    NakamuraDamping(w0=0.5, lambda0=0.2),
+    ChiaveriniDamping(epsilon=0.5, lambda_max=0.2),
+]
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("rule", RULES, ids=lambda r: repr(r))
+def test_conflicting_tasks_every_rule(mission: Mission, method: str, rule: DampingRule) -> None:
+    """Redundant/conflicting tasks (exact algorithmic singularities), dense W, all five rules."""
+    robot = mission.robot
+    tasks: list[Task] = [
+        VehiclePosition([1.0, 2.0, 3.0]),
+        Depth([2.5], k2=2.0),  # conflicts with the z of the task above
+        VehicleAttitude([0.1, -0.1, 1.0]),
+        RollPitch([0.2, 0.0]),  # conflicts with the attitude task
+        Heading([0.3]),
+        GrasperPosition([3.0, 2.0, 1.0]),
+        JointConfiguration(np.radians([0, 45, -60, 0])),
+    ]
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(robot.dof, robot.dof))
+    W = A @ A.T + robot.dof * np.eye(robot.dof)
+    for weights in (None, W):
+        fast = FastController(robot, tasks, method, rule, weights)
+        ref = reference(robot, tasks, method, damping=rule, weights=weights)
+        Q = np.vstack([random_states(robot, 6, seed=4), singular_states(robot)[::2]])
+        for q in Q:
+            np.testing.assert_allclose(fast.step(q), ref.solve(q), rtol=0, atol=TOL)
+
+
+def test_euler_singularity_raises_like_reference(mission: Mission) -> None:
+    fast = FastController.from_mission(mission)
+    q = np.array(mission.q0, dtype=float)
+    q[4] = math.pi / 2 - 1e-4
+    with pytest.raises(SingularityError):
+        fast.step(q)
+    ref = reference(
+        mission.robot,
+        [s.task for s in mission.tasks],
+        "paper",
+        damping=mission.damping,
+        weights=mission.weights,
+    )
+    with pytest.raises(SingularityError):
+        ref.solve(q)
+    # Without the tasks that need T(Theta), the state is fine for both.
+    active = np.array([False, True, False, True])
+    z = fast.step(q, active=active)
+    np.testing.assert_allclose(z, ref.solve(q, active=list(active)), rtol=0, atol=TOL)
+    with pytest.raises(SingularityError, match="state 1"):
+        fast.step_batch(np.vstack([mission.q0, q]))
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_batch_equals_loop(mission: Mission, method: str) -> None:
+    fast = FastController.from_mission(mission, method)
+    Q = random_states(mission.robot, 1000, seed=21)
+    Z = fast.step_batch(Q)
+    loop = np.array([fast.step(q) for q in Q])
+    assert np.array_equal(Z, loop)
+    rng = np.random.default_rng(1)
+    SD = fast.targets + rng.normal(0, 0.1, (len(Q), fast.m_total))
+    Z2 = fast.step_batch(Q, SD, None)
+    assert np.array_equal(Z2[7], fast.step(Q[7], SD[7]))
+
+
+def test_unsupported_task_and_rule_raise(mission: Mission) -> None:
+    tasks = [*[s.task for s in mission.tasks], GrasperOrientation([0.0, 0.0, 0.0])]
+    with pytest.raises(ControlError, match="fast path"):
+        FastController(mission.robot, tasks)
+
+    class Custom(BellDamping):
+        pass
+
+    with pytest.raises(ControlError, match="fast path"):
+        FastController(mission.robot, tasks[:4], damping=Custom())
+    with pytest.raises(ControlError, match="method"):
+        FastController(mission.robot, tasks[:4], method="nope")
+
+
+def test_shapes_checked(mission: Mission) -> None:
+    fast = FastController.from_mission(mission)
+    with pytest.raises(InputError):
+        fast.step(np.zeros(3))
+    with pytest.raises(InputError):
+        fast.step(mission.q0, np.zeros(2))
+    with pytest.raises(InputError):
+        fast.step_batch(np.zeros((4, 3)))
+    with pytest.raises(InputError):
+        FastController(mission.robot, [JointConfiguration([0.0, 0.0])])
+    assert fast.step([0.0] * fast.dof).shape == (fast.dof,)
