@@ -11,7 +11,8 @@ kernel                            reference
 :func:`euler_from_rotation`       :func:`uvms.model.rotations.euler_from_rotation`
 :func:`wrap_angle`                :func:`uvms.model.rotations.wrap_angle`
 :func:`kinematics`                :class:`uvms.model.state.State` (eqs. 1-3, 26-29)
-:func:`svd_small`                 ``np.linalg.svd(A, full_matrices=False)``
+:func:`weighted_rows`             ``task.jacobian(state) @ C^{-T}``
+:func:`jacobi_svd`                ``np.linalg.svd(A, full_matrices=False)``
 :func:`inverse_gains`             the five :mod:`uvms.control.damping` rules
 :func:`priority_solve`            :mod:`uvms.control.priority` (three methods)
 :func:`se3_step`                  :func:`uvms.simulation.integrate.se3_step`
@@ -23,6 +24,13 @@ written as loops (no BLAS call overhead) and the SVD is a one-sided (Hestenes) J
 the m rows: it works on the rows themselves, never on ``J J^T``, so it keeps full accuracy
 for singular values down to round-off (a Gram-matrix eigen-decomposition would lose half the
 digits, which the rank tolerance ``1e-10`` of the projectors cannot afford).
+
+Speed (docs/benchmarks.md): no allocation and few array views in the per-step path (one
+scratch array, index arithmetic, small helpers inlined); with a diagonal W every task works
+only on its Jacobian's non-zero columns (:func:`task_support`: the skipped terms are exact
+zeros); the augmented method keeps a Gram-Schmidt row basis of the stack and falls back to
+the SVD of the whole stack when the stack is not certainly of full rank
+(:func:`_certainly_full_rank`), so its rank decisions are the reference's.
 
 Packed problem description (built by :mod:`uvms.fast.step`): an int64 array ``ip`` and a
 float64 array ``fp``; :func:`layout` gives the offsets. Codes:
@@ -86,12 +94,19 @@ IP_HEADER = 6
 JACOBI_TOL = 1e-15
 JACOBI_MAX_SWEEPS = 60
 
+#: Augmented method, Gram-Schmidt row basis of the stack: used only when the lower bound of
+#: the stack's smallest singular value exceeds ``GS_RANK_MARGIN * rtol`` (so the reference's
+#: rank decision is certainly "full rank") and ``GS_MIN_RCOND`` (well conditioned), both
+#: relative to ``max(1, ||stack||_F)``; otherwise the SVD of the whole stack decides.
+GS_RANK_MARGIN = 1e3
+GS_MIN_RCOND = 1e-4
+
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
 
 
 # -- rotations ---------------------------------------------------------------------------------
-@njit(cache=True, fastmath=False, error_model="numpy")
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def wrap_angle(a):  # type: ignore[no-untyped-def]
     """Wrap an angle (rad) to (-pi, pi], exactly as :func:`uvms.model.rotations.wrap_angle`."""
     # Python's float modulo: fmod, then moved to the divisor's sign (numpy's np.mod too).
@@ -191,45 +206,38 @@ def kinematics(q, dh, mount, R, T, grasper, Jlin, F, P, ks):  # type: ignore[no-
     rotation_from_euler(q[3], q[4], q[5], R)
     singular = euler_rate_matrix(q[3], q[4], T)
     # Arm frames 0T_i, i = 0..n, kept as rotation (F) and origin (P).
-    F[0] = 0.0
-    F[0, 0, 0] = 1.0
-    F[0, 1, 1] = 1.0
-    F[0, 2, 2] = 1.0
-    P[0] = 0.0
-    A = ks[0:9].reshape((3, 3))
+    for r in range(3):
+        for c in range(3):
+            F[0, r, c] = 1.0 if r == c else 0.0
+        P[0, r] = 0.0
     for i in range(n):
         th = q[6 + i] + dh[i, 0]
         d, a, al = dh[i, 1], dh[i, 2], dh[i, 3]
         ct, st = math.cos(th), math.sin(th)
         ca, sa = math.cos(al), math.sin(al)
-        A[0, 0] = ct
-        A[0, 1] = -st * ca
-        A[0, 2] = st * sa
-        A[1, 0] = st
-        A[1, 1] = ct * ca
-        A[1, 2] = -ct * sa
-        A[2, 0] = 0.0
-        A[2, 1] = sa
-        A[2, 2] = ca
+        # A_i = [[ct, -st ca, st sa], [st, ct ca, -ct sa], [0, sa, ca]] (no scratch)
+        a01, a02 = -st * ca, st * sa
+        a11, a12 = ct * ca, -ct * sa
         at0, at1, at2 = a * ct, a * st, d
         for r in range(3):
             f0, f1, f2 = F[i, r, 0], F[i, r, 1], F[i, r, 2]
-            for c in range(3):
-                F[i + 1, r, c] = f0 * A[0, c] + f1 * A[1, c] + f2 * A[2, c]
+            F[i + 1, r, 0] = f0 * ct + f1 * st + f2 * 0.0
+            F[i + 1, r, 1] = f0 * a01 + f1 * a11 + f2 * sa
+            F[i + 1, r, 2] = f0 * a02 + f1 * a12 + f2 * ca
             P[i + 1, r] = f0 * at0 + f1 * at1 + f2 * at2 + P[i, r]
     # World pose of frame 0 (R_w0, p_w0) and the grasper position: (T_wb @ mount) @ 0T_n.
-    Rw0 = ks[9:18].reshape((3, 3))
+    Rw0 = ks[9:18]  # row major, Rw0[3 r + c]
     pw0 = ks[18:21]
     rb = ks[21:24]  # R_B r_B0
     for r in range(3):
         for c in range(3):
-            Rw0[r, c] = R[r, 0] * mount[0, c] + R[r, 1] * mount[1, c] + R[r, 2] * mount[2, c]
+            Rw0[3 * r + c] = R[r, 0] * mount[0, c] + R[r, 1] * mount[1, c] + R[r, 2] * mount[2, c]
         rb[r] = R[r, 0] * mount[0, 3] + R[r, 1] * mount[1, 3] + R[r, 2] * mount[2, 3]
         pw0[r] = rb[r] + q[r]
     tip = P[n]
     rr = ks[24:27]  # R_B r_B0 + R_0 r_0e
     for r in range(3):
-        r0e = Rw0[r, 0] * tip[0] + Rw0[r, 1] * tip[1] + Rw0[r, 2] * tip[2]
+        r0e = Rw0[3 * r] * tip[0] + Rw0[3 * r + 1] * tip[1] + Rw0[3 * r + 2] * tip[2]
         grasper[r] = r0e + pw0[r]
         rr[r] = rb[r] + r0e
     dof = 6 + n
@@ -252,60 +260,87 @@ def kinematics(q, dh, mount, R, T, grasper, Jlin, F, P, ks):  # type: ignore[no-
         c1 = z2 * d0 - z0 * d2
         c2 = z0 * d1 - z1 * d0
         for r in range(3):
-            Jlin[r, 6 + i] = Rw0[r, 0] * c0 + Rw0[r, 1] * c1 + Rw0[r, 2] * c2
+            Jlin[r, 6 + i] = Rw0[3 * r] * c0 + Rw0[3 * r + 1] * c1 + Rw0[3 * r + 2] * c2
     return singular
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
-def task_value(ttype, q, grasper, out):  # type: ignore[no-untyped-def]
-    """Write the task variable ``sigma(q)`` of a task of type ``ttype`` into ``out``."""
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def task_value(ttype, q, grasper, out, o, m):  # type: ignore[no-untyped-def]
+    """Write the task variable ``sigma(q)`` of a task of type ``ttype`` into ``out[o:o+m]``."""
     if ttype == HEADING:
-        out[0] = q[5]
+        out[o] = q[5]
     elif ttype == GRASPER_POSITION:
-        out[0], out[1], out[2] = grasper[0], grasper[1], grasper[2]
+        out[o], out[o + 1], out[o + 2] = grasper[0], grasper[1], grasper[2]
     elif ttype == ROLL_PITCH:
-        out[0], out[1] = q[3], q[4]
+        out[o], out[o + 1] = q[3], q[4]
     elif ttype == JOINT_CONFIGURATION:
-        for i in range(out.shape[0]):
-            out[i] = q[6 + i]
+        for i in range(m):
+            out[o + i] = q[6 + i]
     elif ttype == VEHICLE_POSITION:
-        out[0], out[1], out[2] = q[0], q[1], q[2]
+        out[o], out[o + 1], out[o + 2] = q[0], q[1], q[2]
     elif ttype == DEPTH:
-        out[0] = q[2]
+        out[o] = q[2]
     else:  # VEHICLE_ATTITUDE
-        out[0], out[1], out[2] = q[3], q[4], q[5]
+        out[o], out[o + 1], out[o + 2] = q[3], q[4], q[5]
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def task_support(ttype, dof):  # type: ignore[no-untyped-def]
+    """``(lo, hi)``: the task Jacobian's entries outside columns ``lo..hi-1`` are exact zeros.
+
+    With a diagonal W the weighted Jacobian ``J C^{-T}`` is a column scaling of ``J`` and has
+    the same zero columns, so every product, SVD and projector update of the task can skip
+    them: the terms left out are exact zeros (the results are the same floats).
+    """
+    if ttype == HEADING or ttype == ROLL_PITCH or ttype == VEHICLE_ATTITUDE:
+        return 3, 6
+    if ttype == JOINT_CONFIGURATION:
+        return 6, dof
+    if ttype == VEHICLE_POSITION or ttype == DEPTH:
+        return 0, 3
+    return 0, dof  # GRASPER_POSITION
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def task_jacobian(ttype, R, T, Jlin, out):  # type: ignore[no-untyped-def]
-    """Write the (dim, dof) Jacobian of a task of type ``ttype`` into ``out`` (eqs. 26-29)."""
-    out[:, :] = 0.0
-    if ttype == HEADING:
-        for c in range(3):
-            out[0, 3 + c] = T[2, c]
-    elif ttype == GRASPER_POSITION:
-        out[:, :] = Jlin
-    elif ttype == ROLL_PITCH:
-        for r in range(2):
+def weighted_rows(ttype, m, R, T, Jlin, fp, o_cinv, diag_w, Jt, row, tmp):  # type: ignore[no-untyped-def]
+    """Write the task's weighted Jacobian ``J~ = J C^{-T}`` (eqs. 26-29) into ``Jt[row:row+m]``.
+
+    ``C^{-T}`` is read from ``fp[o_cinv:]`` (dof x dof, row major); with ``diag_w`` it is
+    diagonal and ``J~`` is a column scaling of ``J``. ``tmp`` (dof,) scratch.
+    """
+    dof = Jt.shape[1]
+    for r in range(m):
+        for c in range(dof):
+            tmp[c] = 0.0
+        if ttype == HEADING:
             for c in range(3):
-                out[r, 3 + c] = T[r, c]
-    elif ttype == JOINT_CONFIGURATION:
-        for i in range(out.shape[0]):
-            out[i, 6 + i] = 1.0
-    elif ttype == VEHICLE_POSITION:
-        for r in range(3):
+                tmp[3 + c] = T[2, c]
+        elif ttype == GRASPER_POSITION:
+            for c in range(dof):
+                tmp[c] = Jlin[r, c]
+        elif ttype == ROLL_PITCH or ttype == VEHICLE_ATTITUDE:
             for c in range(3):
-                out[r, c] = R[r, c]
-    elif ttype == DEPTH:
-        for c in range(3):
-            out[0, c] = R[2, c]
-    else:  # VEHICLE_ATTITUDE
-        for r in range(3):
+                tmp[3 + c] = T[r, c]
+        elif ttype == JOINT_CONFIGURATION:
+            tmp[6 + r] = 1.0
+        elif ttype == VEHICLE_POSITION:
             for c in range(3):
-                out[r, 3 + c] = T[r, c]
+                tmp[c] = R[r, c]
+        else:  # DEPTH
+            for c in range(3):
+                tmp[c] = R[2, c]
+        if diag_w:
+            for c in range(dof):
+                Jt[row + r, c] = tmp[c] * fp[o_cinv + c * (dof + 1)]
+        else:
+            for c in range(dof):
+                acc = 0.0
+                for j in range(dof):
+                    acc += tmp[j] * fp[o_cinv + j * dof + c]
+                Jt[row + r, c] = acc
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def uses_euler_rates(ttype):  # type: ignore[no-untyped-def]
     """Whether a task's Jacobian needs ``T(Theta)`` (and so fails at its singularity)."""
     return ttype == HEADING or ttype == ROLL_PITCH or ttype == VEHICLE_ATTITUDE
@@ -313,85 +348,82 @@ def uses_euler_rates(ttype):  # type: ignore[no-untyped-def]
 
 # -- SVD and damping ---------------------------------------------------------------------------
 @njit(cache=True, fastmath=False, error_model="numpy")
-def svd_small(A, U, s, Vt, B, with_u):  # type: ignore[no-untyped-def]
-    """Thin SVD ``A = U[:, :k] diag(s[:k]) Vt[:k]`` of a small (m, n) matrix, one-sided Jacobi.
+def jacobi_svd(B, m, lo, hi, U, s, Vt, with_u):  # type: ignore[no-untyped-def]
+    """Thin SVD of the rows ``B[:m]`` (columns ``lo..hi-1``; the others must be zeros), in place.
 
-    The rows of ``B = A`` are orthogonalised by plane rotations (accumulated in ``U`` when
-    ``with_u``) until every pair is orthogonal to ``JACOBI_TOL`` relative; the row norms are
-    the singular values, the normalised rows the right singular vectors (Hestenes' method,
-    with de Rijk's running row norms). Sorted in decreasing order; ``k = min(m, n)`` (as
-    LAPACK's thin SVD). Zero rows give ``s = 0`` and a zero row of ``Vt`` (never used: every
-    gain and projector ignores them). On return ``B`` holds the orthogonal rows
-    ``U^T A`` (sorted), so a later call can start from them.
+    One-sided (Hestenes) Jacobi with de Rijk's running row norms: the rows are rotated in
+    pairs (rotations accumulated in ``U[:m, :m]`` when ``with_u``) until every pair is
+    orthogonal to ``JACOBI_TOL`` relative; the row norms are the singular values, the
+    normalised rows the right singular vectors. It works on the rows themselves, never on
+    ``B B^T``, so it keeps full accuracy for singular values down to round-off. Sorted in
+    decreasing order; ``k = min(m, B.shape[1])`` (as LAPACK's thin SVD). Zero rows give
+    ``s = 0`` and a zero row of ``Vt``.
 
-    Args:
-        A: (m, n) input; may be the same array as ``B`` (then it is overwritten).
-        U: (m, m) output (left untouched unless ``with_u``).
-        s: (m,) output; entries past ``k`` are zero.
-        Vt: (m, n) output.
-        B: (m, n) scratch / output.
-        with_u: Accumulate the left singular vectors.
+    On return ``B[:m]`` holds the orthogonal rows ``U^T B`` (sorted), ``s[:m]`` the singular
+    values (zero past ``k``), ``Vt[:k, lo:hi]`` the right singular vectors (``Vt`` is not
+    written outside ``lo..hi-1``: every consumer reads only those columns).
 
     Returns:
         ``k``.
     """
-    m, n = A.shape
-    B[:, :] = A
+    n = B.shape[1]
     if with_u:
-        U[:, :] = 0.0
         for i in range(m):
+            for j in range(m):
+                U[i, j] = 0.0
             U[i, i] = 1.0
     d = s  # running squared row norms
-    for _sweep in range(JACOBI_MAX_SWEEPS):
-        for i in range(m):
-            acc = 0.0
-            for j in range(n):
-                acc += B[i, j] * B[i, j]
-            d[i] = acc
-        rotated = False
-        for p in range(m - 1):
-            for r in range(p + 1, m):
-                alpha = d[p]
-                beta = d[r]
-                gamma = 0.0
-                for j in range(n):
-                    gamma += B[p, j] * B[r, j]
-                if gamma == 0.0 or abs(gamma) <= JACOBI_TOL * math.sqrt(alpha * beta):
-                    continue
-                rotated = True
-                zeta = (beta - alpha) / (2.0 * gamma)
-                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
-                c = 1.0 / math.sqrt(1.0 + t * t)
-                sn = c * t
-                d[p] = alpha - t * gamma
-                d[r] = beta + t * gamma
-                for j in range(n):
-                    bp = B[p, j]
-                    br = B[r, j]
-                    B[p, j] = c * bp - sn * br
-                    B[r, j] = sn * bp + c * br
-                if with_u:
-                    for j in range(m):
-                        up = U[j, p]
-                        ur = U[j, r]
-                        U[j, p] = c * up - sn * ur
-                        U[j, r] = sn * up + c * ur
-        if not rotated:
-            break
+    if m > 1:
+        for _sweep in range(JACOBI_MAX_SWEEPS):
+            for i in range(m):
+                acc = 0.0
+                for j in range(lo, hi):
+                    acc += B[i, j] * B[i, j]
+                d[i] = acc
+            rotated = False
+            for p in range(m - 1):
+                for r in range(p + 1, m):
+                    alpha = d[p]
+                    beta = d[r]
+                    gamma = 0.0
+                    for j in range(lo, hi):
+                        gamma += B[p, j] * B[r, j]
+                    if gamma == 0.0 or abs(gamma) <= JACOBI_TOL * math.sqrt(alpha * beta):
+                        continue
+                    rotated = True
+                    zeta = (beta - alpha) / (2.0 * gamma)
+                    t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                    c = 1.0 / math.sqrt(1.0 + t * t)
+                    sn = c * t
+                    d[p] = alpha - t * gamma
+                    d[r] = beta + t * gamma
+                    for j in range(lo, hi):
+                        bp = B[p, j]
+                        br = B[r, j]
+                        B[p, j] = c * bp - sn * br
+                        B[r, j] = sn * bp + c * br
+                    if with_u:
+                        for j in range(m):
+                            up = U[j, p]
+                            ur = U[j, r]
+                            U[j, p] = c * up - sn * ur
+                            U[j, r] = sn * up + c * ur
+            if not rotated:
+                break
     for i in range(m):
         acc = 0.0
-        for j in range(n):
+        for j in range(lo, hi):
             acc += B[i, j] * B[i, j]
         s[i] = math.sqrt(acc)
     # Selection sort, decreasing.
-    for i in range(m):
+    for i in range(m - 1):
         best = i
         for j in range(i + 1, m):
             if s[j] > s[best]:
                 best = j
         if best != i:
             s[i], s[best] = s[best], s[i]
-            for j in range(n):
+            for j in range(lo, hi):
                 B[i, j], B[best, j] = B[best, j], B[i, j]
             if with_u:
                 for j in range(m):
@@ -400,17 +432,29 @@ def svd_small(A, U, s, Vt, B, with_u):  # type: ignore[no-untyped-def]
     for i in range(m):
         if i >= k:
             s[i] = 0.0
-        if s[i] > 0.0:
+        elif s[i] > 0.0:
             inv = 1.0 / s[i]
-            for j in range(n):
+            for j in range(lo, hi):
                 Vt[i, j] = B[i, j] * inv
         else:
-            for j in range(n):
+            for j in range(lo, hi):
                 Vt[i, j] = 0.0
     return k
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
+def svd_small(A, U, s, Vt, B, with_u):  # type: ignore[no-untyped-def]
+    """Thin SVD ``A = U[:, :k] diag(s[:k]) Vt[:k]`` of a small (m, n) matrix (all columns).
+
+    :func:`jacobi_svd` on a copy ``B`` of ``A``; ``A`` may be ``B``. Returns ``k``.
+    """
+    m, n = A.shape
+    B[:, :] = A
+    k = jacobi_svd(B, m, 0, n, U, s, Vt, with_u)
+    return k
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def rank_threshold(s, k, rtol):  # type: ignore[no-untyped-def]
     """``rtol * max(1, max(s[:k]))`` (:func:`uvms.control.damping.rank_threshold`)."""
     smax = 0.0
@@ -420,7 +464,7 @@ def rank_threshold(s, k, rtol):  # type: ignore[no-untyped-def]
     return rtol * max(1.0, smax)
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _damped(si, lam2):  # type: ignore[no-untyped-def]
     """``s / (s^2 + lam2)``, exactly ``1/s`` where ``lam2 = 0`` and 0 where ``s = 0``."""
     if lam2 == 0.0:
@@ -475,48 +519,51 @@ def inverse_gains(s, k, code, dp, g):  # type: ignore[no-untyped-def]
 
 # -- priority schemes --------------------------------------------------------------------------
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _solve_apply(M, U, s_or_g, Vt, k, x, y, out):  # type: ignore[no-untyped-def]
-    """``out = M @ (Vt[:k].T @ (g * (U[:, :k].T @ x)))`` with ``M`` (n, n); ``y`` scratch (n,)."""
-    m = U.shape[0]
-    n = Vt.shape[1]
-    for j in range(n):
+def _solve_apply(M, U, g, Vt, k, m, x, xo, lo, hi, y, out):  # type: ignore[no-untyped-def]
+    """``out = M @ (Vt[:k].T @ (g * (U[:m, :k].T @ x[xo:xo+m])))``, columns ``lo..hi-1``.
+
+    ``M`` (n, n); ``y`` (n,) scratch. Entries of ``Vt`` outside ``lo..hi-1`` are zeros (so
+    are the skipped terms).
+    """
+    n = M.shape[0]
+    for j in range(lo, hi):
         y[j] = 0.0
     for i in range(k):
         acc = 0.0
         for r in range(m):
-            acc += U[r, i] * x[r]
-        acc *= s_or_g[i]
-        for j in range(n):
+            acc += U[r, i] * x[xo + r]
+        acc *= g[i]
+        for j in range(lo, hi):
             y[j] += Vt[i, j] * acc
     for r in range(n):
         acc = 0.0
-        for j in range(n):
+        for j in range(lo, hi):
             acc += M[r, j] * y[j]
         out[r] = acc
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
-def _add_from_tilde(cinv_t, diag_w, inc, zeta):  # type: ignore[no-untyped-def]
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _add_from_tilde(fp, o_cinv, diag_w, inc, zeta):  # type: ignore[no-untyped-def]
     """``zeta += C^{-T} inc`` (diagonal shortcut: same result, products with zeros skipped)."""
     n = zeta.shape[0]
     if diag_w:
         for r in range(n):
-            zeta[r] = zeta[r] + cinv_t[r, r] * inc[r]
+            zeta[r] = zeta[r] + fp[o_cinv + r * (n + 1)] * inc[r]
     else:
         for r in range(n):
             acc = 0.0
             for j in range(n):
-                acc += cinv_t[r, j] * inc[j]
+                acc += fp[o_cinv + r * n + j] * inc[j]
             zeta[r] = zeta[r] + acc
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _carve(w, o, r, c):  # type: ignore[no-untyped-def]
     """A C-contiguous (r, c) view of ``w[o:o + r c]``."""
     return w[o : o + r * c].reshape((r, c))
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _rank(s, k, rtol):  # type: ignore[no-untyped-def]
     """Number of singular values above :func:`rank_threshold`."""
     thr = rank_threshold(s, k, rtol)
@@ -528,142 +575,249 @@ def _rank(s, k, rtol):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def priority_solve(Jt, v, offs, n_act, method, code, dp, rtol, cinv_t, diag_w, zeta, w):  # type: ignore[no-untyped-def]
+def _certainly_full_rank(L, p, rtol, x):  # type: ignore[no-untyped-def]
+    """Whether ``L[:p, :p]`` (lower triangular) is safely of full rank under the rtol rule.
+
+    ``sigma_min(L) >= 1 / ||L^{-1}||_F`` (within a factor ``sqrt(p)``) and
+    ``sigma_max(L) <= ||L||_F``. True when that lower bound exceeds both
+    ``GS_RANK_MARGIN * rtol * max(1, ||L||_F)`` -- so every singular value is far above the
+    reference's threshold ``rtol * max(1, s_max)`` and its rank decision is "full rank" --
+    and ``GS_MIN_RCOND * max(1, ||L||_F)`` (the stack is well conditioned, so the projector
+    from the Gram-Schmidt basis agrees with the SVD's to round-off). ``x`` (>= p,) scratch.
+    """
+    nrm2 = 0.0
+    for i in range(p):
+        for j in range(i + 1):
+            nrm2 += L[i, j] * L[i, j]
+    inv2 = 0.0
+    for col in range(p):
+        for i in range(col, p):
+            acc = 1.0 if i == col else 0.0
+            for j in range(col, i):
+                acc -= L[i, j] * x[j]
+            x[i] = acc / L[i, i]
+            inv2 += x[i] * x[i]
+    if not inv2 < math.inf:
+        return False
+    lower = 1.0 / math.sqrt(inv2)
+    scale = max(1.0, math.sqrt(nrm2))
+    return lower > max(GS_RANK_MARGIN * rtol, GS_MIN_RCOND) * scale
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def priority_solve(  # type: ignore[no-untyped-def]
+    Jt, v, aoffs, asupp, n_act, method, code, dp, rtol, fp, o_cinv, diag_w, zeta, w, o
+):
     """Solve a task-priority stack in weighted coordinates (:mod:`uvms.control.priority`).
 
     Args:
         Jt: (m_total, n) stacked weighted Jacobians ``J~_i = J_i C^{-T}`` of the active tasks,
             highest priority first.
         v: (m_total,) stacked task velocities ``v_i``.
-        offs: (n_act+1,) row offsets of the tasks in ``Jt`` (stored as floats).
+        aoffs: row offsets of the tasks in ``Jt``: task i is rows ``aoffs[i]..aoffs[i+1]-1``
+            (stored as floats in ``w``).
+        asupp: column supports, ``asupp[2i]..asupp[2i+1]-1`` (floats, :func:`task_support`).
         n_act: Number of active tasks.
         method: :data:`PAPER`, :data:`AUGMENTED` or :data:`CLASSICAL`.
         code: Damping rule code; ``dp`` its parameters (:func:`inverse_gains`).
         rtol: Rank tolerance of the exact projectors.
-        cinv_t: (n, n) ``C^{-T}``; ``diag_w``: whether it is diagonal.
+        fp, o_cinv: ``C^{-T}`` at ``fp[o_cinv:]``; ``diag_w``: whether it is diagonal.
         zeta: (n,) output, ``sum_i C^{-T} dzeta~_i`` (the in-order sum, as the reference).
-        w: Scratch of at least :func:`priority_work_size` floats.
+        w, o: Scratch ``w[o:]`` of at least :func:`priority_work_size` floats.
     """
     n = Jt.shape[1]
     mt = Jt.shape[0]
-    zeta[:] = 0.0
+    for j in range(n):
+        zeta[j] = 0.0
     if n_act == 0:
         return
-    o = 0
-    wU = w[o : o + mt * mt]
+    U = _carve(w, o, mt, mt)
     o += mt * mt
     s = w[o : o + mt]
     o += mt
     g = w[o : o + mt]
     o += mt
-    wV = w[o : o + mt * n]
+    Vt = _carve(w, o, mt, n)
     o += mt * n
-    wB = w[o : o + mt * n]
+    B = _carve(w, o, mt, n)
     o += mt * n
+    Bst = _carve(w, o, mt, n)
+    o += mt * n
+    Q = _carve(w, o, n, n)
+    o += n * n
     y = w[o : o + n]
     o += n
     inc = w[o : o + n]
     o += n
-    Q = _carve(w, o, n, n)
-    o += n * n
-    rho = w[o : o + n]
+    x = w[o : o + n]
     o += n
-    Jh = _carve(w, o, mt, n)
-    o += mt * n
-    res = w[o : o + mt]
-    o += mt
-    Bst = _carve(w, o, mt, n)
-    Q[:, :] = 0.0
-    for i in range(n):
-        Q[i, i] = 1.0
+    for r in range(n):
+        for c in range(n):
+            Q[r, c] = 0.0
+        Q[r, r] = 1.0
     last = n_act - 1
-    if method == PAPER or method == AUGMENTED:
+    if method == PAPER:
         for i in range(n_act):
-            a, b = int(offs[i]), int(offs[i + 1])
+            a, b = int(aoffs[i]), int(aoffs[i + 1])
+            lo, hi = int(asupp[2 * i]), int(asupp[2 * i + 1])
             m = b - a
-            U = wU[: m * m].reshape((m, m))
-            Vt = wV[: m * n].reshape((m, n))
-            Bs = wB[: m * n].reshape((m, n))
-            si = s[:m]
-            k = svd_small(Jt[a:b], U, si, Vt, Bs, True)
-            inverse_gains(si, k, code, dp, g)
-            _solve_apply(Q, U, g, Vt, k, v[a:b], y, inc)
-            _add_from_tilde(cinv_t, diag_w, inc, zeta)
+            for r in range(m):
+                for c in range(lo, hi):
+                    B[r, c] = Jt[a + r, c]
+            k = jacobi_svd(B, m, lo, hi, U, s, Vt, True)
+            inverse_gains(s, k, code, dp, g)
+            _solve_apply(Q, U, g, Vt, k, m, v, a, lo, hi, y, inc)
+            _add_from_tilde(fp, o_cinv, diag_w, inc, zeta)
             if i < last:
-                if method == PAPER:
-                    # Q = Q - ((Q @ V) * (g s)) @ Vt
-                    for r in range(n):
+                # Q = Q - ((Q @ V) * (g s)) @ Vt
+                for r in range(n):
+                    for j in range(k):
+                        acc = 0.0
+                        for c in range(lo, hi):
+                            acc += Q[r, c] * Vt[j, c]
+                        y[j] = acc * (g[j] * s[j])
+                    for c in range(lo, hi):
+                        acc = 0.0
                         for j in range(k):
+                            acc += y[j] * Vt[j, c]
+                        Q[r, c] = Q[r, c] - acc
+    elif method == AUGMENTED:
+        G = _carve(w, o, n, n)  # orthonormal rows spanning the stack (Gram-Schmidt)
+        o += n * n
+        L = _carve(w, o, n, n)  # stack = L @ G[:p], L lower triangular
+        o += n * n
+        tmp = w[o : o + n]
+        o += n
+        p = 0
+        gs = True  # the stack so far is certainly of full row rank and N = I - G^T G
+        hlo, hhi = n, 0  # hull of the supports of the stacked tasks
+        for i in range(n_act):
+            a, b = int(aoffs[i]), int(aoffs[i + 1])
+            lo, hi = int(asupp[2 * i]), int(asupp[2 * i + 1])
+            m = b - a
+            hlo, hhi = min(hlo, lo), max(hhi, hi)
+            for r in range(m):
+                for c in range(lo, hi):
+                    B[r, c] = Jt[a + r, c]
+            k = jacobi_svd(B, m, lo, hi, U, s, Vt, True)
+            inverse_gains(s, k, code, dp, g)
+            _solve_apply(Q, U, g, Vt, k, m, v, a, lo, hi, y, inc)
+            _add_from_tilde(fp, o_cinv, diag_w, inc, zeta)
+            if i == last:
+                break
+            # N = I - V_r V_r^T of the stack [J~_1; ..; J~_i] (exact, rank by the rtol rule).
+            if gs:
+                # Modified Gram-Schmidt with one re-orthogonalisation: append the new rows.
+                p0 = p
+                for r in range(m):
+                    if p >= n:
+                        gs = False
+                        break
+                    for c in range(n):
+                        tmp[c] = Jt[a + r, c]
+                    for j in range(p):
+                        L[p, j] = 0.0
+                    for _pass in range(2):
+                        for j in range(p):
                             acc = 0.0
                             for c in range(n):
-                                acc += Q[r, c] * Vt[j, c]
-                            y[j] = acc * (g[j] * si[j])
-                        for c in range(n):
-                            acc = 0.0
-                            for j in range(k):
-                                acc += y[j] * Vt[j, c]
-                            Q[r, c] = Q[r, c] - acc
-                else:
-                    # N = I - V_r V_r^T of the stacked [J~_1; ..; J~_i]. The SVD starts
-                    # from the orthogonal rows U^T [J~_1; ..; J~_{i-1}] of the previous
-                    # one (same singular values and right vectors, fewer rotations).
-                    Bst[a:b] = Jt[a:b]
-                    B2 = Bst[:b]
-                    V2 = wV[: b * n].reshape((b, n))
-                    s2 = s[:b]
-                    kk = svd_small(B2, U, s2, V2, B2, False)
-                    rk = _rank(s2, kk, rtol)
-                    for r in range(n):
-                        for c in range(n):
-                            acc = 0.0
-                            for j in range(rk):
-                                acc += V2[j, r] * V2[j, c]
-                            Q[r, c] = (1.0 if r == c else 0.0) - acc
+                                acc += tmp[c] * G[j, c]
+                            L[p, j] += acc
+                            for c in range(n):
+                                tmp[c] -= acc * G[j, c]
+                    acc = 0.0
+                    for c in range(n):
+                        acc += tmp[c] * tmp[c]
+                    nr = math.sqrt(acc)
+                    if not nr > 0.0:
+                        gs = False
+                        break
+                    L[p, p] = nr
+                    inv = 1.0 / nr
+                    for c in range(n):
+                        G[p, c] = tmp[c] * inv
+                    p += 1
+                if gs:
+                    gs = _certainly_full_rank(L, p, rtol, x)
+                if gs:
+                    for j in range(p0, p):
+                        for r in range(n):
+                            gr = G[j, r]
+                            for c in range(n):
+                                Q[r, c] = Q[r, c] - gr * G[j, c]
+                    continue
+                # Not certainly of full rank: the SVD of the whole stack from here on.
+                for r in range(b):
+                    for c in range(n):
+                        Bst[r, c] = Jt[r, c]
+            else:
+                # Start from the orthogonal rows U^T [J~_1; ..; J~_{i-1}] of the previous
+                # stacked SVD (same singular values and right vectors, fewer rotations).
+                for r in range(a, b):
+                    for c in range(n):
+                        Bst[r, c] = Jt[r, c]
+            kk = jacobi_svd(Bst, b, hlo, hhi, U, s, Vt, False)
+            rk = _rank(s, kk, rtol)
+            for r in range(n):
+                for c in range(n):
+                    Q[r, c] = 1.0 if r == c else 0.0
+            for r in range(hlo, hhi):
+                for c in range(hlo, hhi):
+                    acc = 0.0
+                    for j in range(rk):
+                        acc += Vt[j, r] * Vt[j, c]
+                    Q[r, c] = (1.0 if r == c else 0.0) - acc
     else:  # CLASSICAL
-        rho[:] = 0.0
+        rho = w[o : o + n]
+        o += n
+        res = w[o : o + mt]
+        o += mt
+        for j in range(n):
+            rho[j] = 0.0
+        hlo, hhi = n, 0  # hull of the supports so far: Q = I outside it
         for i in range(n_act):
-            a, b = int(offs[i]), int(offs[i + 1])
+            a, b = int(aoffs[i]), int(aoffs[i + 1])
+            lo, hi = int(asupp[2 * i]), int(asupp[2 * i + 1])
             m = b - a
+            slo, shi = min(hlo, lo), max(hhi, hi)  # support of Jhat = J~_i Q
             # Jhat = J~_i Q ; residual = v_i - J~_i rho
             for r in range(m):
                 acc2 = 0.0
-                for c in range(n):
+                for c in range(slo, shi):
                     acc = 0.0
-                    for j in range(n):
+                    for j in range(lo, hi):
                         acc += Jt[a + r, j] * Q[j, c]
-                    Jh[r, c] = acc
+                    B[r, c] = acc
+                for c in range(lo, hi):
                     acc2 += Jt[a + r, c] * rho[c]
                 res[r] = v[a + r] - acc2
-            U = wU[: m * m].reshape((m, m))
-            Vt = wV[: m * n].reshape((m, n))
-            Bs = wB[: m * n].reshape((m, n))
-            si = s[:m]
-            k = svd_small(Jh[:m], U, si, Vt, Bs, True)
-            inverse_gains(si, k, code, dp, g)
-            _solve_apply(Q, U, g, Vt, k, res[:m], y, inc)
+            k = jacobi_svd(B, m, slo, shi, U, s, Vt, True)
+            inverse_gains(s, k, code, dp, g)
+            _solve_apply(Q, U, g, Vt, k, m, res, 0, slo, shi, y, inc)
             for c in range(n):
                 rho[c] = rho[c] + inc[c]
-            _add_from_tilde(cinv_t, diag_w, inc, zeta)
+            _add_from_tilde(fp, o_cinv, diag_w, inc, zeta)
             if i < last:
-                rk = _rank(si, k, rtol)
+                rk = _rank(s, k, rtol)
                 # Q = Q - (Q @ V_r) @ V_r^T
                 for r in range(n):
                     for j in range(rk):
                         acc = 0.0
-                        for c in range(n):
+                        for c in range(slo, shi):
                             acc += Q[r, c] * Vt[j, c]
                         y[j] = acc
-                    for c in range(n):
+                    for c in range(slo, shi):
                         acc = 0.0
                         for j in range(rk):
                             acc += y[j] * Vt[j, c]
                         Q[r, c] = Q[r, c] - acc
+            hlo, hhi = slo, shi
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
 def priority_work_size(mt, n):  # type: ignore[no-untyped-def]
     """Floats of scratch :func:`priority_solve` needs for ``m_total`` rows and ``n`` columns."""
-    return mt * mt + 3 * mt + 4 * mt * n + 3 * n + n * n
+    return mt * mt + 3 * mt + 3 * mt * n + 5 * n + 3 * n * n + 2 * n
 
 
 # -- the control step -------------------------------------------------------------------------
@@ -672,7 +826,8 @@ def layout(ip):  # type: ignore[no-untyped-def]
     """Offsets into ``fp`` of the packed problem.
 
     Returns:
-        ``(o_dh, o_mount, o_cinv, o_dp, o_rtol, o_target, o_k1, o_k2, o_ang, end)``.
+        ``(o_dh, o_mount, o_cinv, o_dp, o_rtol, o_target, o_k1, o_k2, o_ang, o_zero, end)``;
+        ``fp[o_zero:end]`` is ``m_total`` zeros (the default reference rates).
     """
     n = ip[IP_N]
     nt = ip[IP_T]
@@ -687,8 +842,9 @@ def layout(ip):  # type: ignore[no-untyped-def]
     o_k1 = o_target + mt
     o_k2 = o_k1 + nt
     o_ang = o_k2 + nt
-    end = o_ang + mt
-    return o_dh, o_mount, o_cinv, o_dp, o_rtol, o_target, o_k1, o_k2, o_ang, end
+    o_zero = o_ang + mt
+    end = o_zero + mt
+    return o_dh, o_mount, o_cinv, o_dp, o_rtol, o_target, o_k1, o_k2, o_ang, o_zero, end
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -699,40 +855,24 @@ def work_size(ip):  # type: ignore[no-untyped-def]
     mt = ip[IP_M]
     dof = 6 + n
     kin = 9 * (n + 1) + 3 * (n + 1) + 27 + 9 + 9 + 3 * dof + 3
-    stack = 2 * mt * dof + mt + (nt + 1) + mt
-    return kin + stack + priority_work_size(mt, dof)
+    stack = mt * dof + mt + (nt + 1) + 2 * nt + dof
+    return mt + kin + stack + priority_work_size(mt, dof)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _step_core(q, sigma_d, sigma_dot_d, active, fp, ip, zeta, work, prepared):  # type: ignore[no-untyped-def]
-    """One control step: kinematics, task stack, priority resolution. Returns a status code.
+def _kinematics_and_values(q, fp, ip, work):  # type: ignore[no-untyped-def]
+    """Kinematics and every task's value at ``q`` into ``work`` (layout of :func:`_step_core`).
 
-    Inactive tasks are left out of the stack (:meth:`uvms.control.Controller.stack`). On
-    return ``work`` holds (first) ``sigma`` (m_total,), every task's value, then the grasper
-    position (3,). With ``prepared``, the kinematics of ``q`` are taken as already in
-    ``work`` (an earlier call of :func:`prepare_state` with the same ``q``).
+    Returns:
+        True if ``T(Theta)`` is singular at ``q``.
     """
     n = ip[IP_N]
     nt = ip[IP_T]
-    method = ip[IP_METHOD]
-    code = ip[IP_DAMP]
     mt = ip[IP_M]
-    diag_w = ip[IP_DIAG] != 0
-    types = ip[IP_HEADER : IP_HEADER + nt]
-    offs = ip[IP_HEADER + 2 * nt : IP_HEADER + 3 * nt + 1]
-    o_dh, o_mount, o_cinv, o_dp, o_rtol, _o_t, o_k1, o_k2, o_ang, _end = layout(ip)
     dof = 6 + n
-    dh = fp[o_dh:o_mount].reshape((n, 4))
-    mount = fp[o_mount:o_cinv].reshape((4, 4))
-    cinv_t = fp[o_cinv:o_dp].reshape((dof, dof))
-    dp = fp[o_dp:o_rtol]
-    rtol = fp[o_rtol]
-    k1 = fp[o_k1:o_k2]
-    k2 = fp[o_k2:o_ang]
-    ang = fp[o_ang : o_ang + mt]
-    o = 0
-    sigma = work[o : o + mt]
-    o += mt
+    dh = _carve(fp, 0, n, 4)  # layout(ip): o_dh = 0, o_mount = 4 n
+    mount = _carve(fp, 4 * n, 4, 4)
+    o = mt
     grasper = work[o : o + 3]
     o += 3
     R = _carve(work, o, 3, 3)
@@ -746,71 +886,134 @@ def _step_core(q, sigma_d, sigma_dot_d, active, fp, ip, zeta, work, prepared):  
     P = _carve(work, o, n + 1, 3)
     o += 3 * (n + 1)
     ks = work[o : o + 27]
-    o += 27
+    singular = kinematics(q, dh, mount, R, T, grasper, Jlin, F, P, ks)
+    b = IP_HEADER + 2 * nt
+    for i in range(nt):
+        a = ip[b + i]
+        task_value(ip[IP_HEADER + i], q, grasper, work, a, ip[b + i + 1] - a)
+    return singular
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _step_core(q, sigma_d, sigma_dot_d, active, fp, ip, zeta, work, prepared):  # type: ignore[no-untyped-def]
+    """One control step: kinematics, task stack, priority resolution. Returns a status code.
+
+    Inactive tasks (``active[i] == 0``) are left out of the stack
+    (:meth:`uvms.control.Controller.stack`). On return ``work`` holds (first) ``sigma``
+    (m_total,), every task's value, then the grasper position (3,). With ``prepared``, the
+    kinematics of ``q`` are taken as already in ``work`` (an earlier call of
+    :func:`_kinematics_and_values` with the same ``q``).
+    """
+    n = ip[IP_N]
+    nt = ip[IP_T]
+    method = ip[IP_METHOD]
+    code = ip[IP_DAMP]
+    mt = ip[IP_M]
+    diag_w = ip[IP_DIAG] != 0
+    _o_dh, _o_m, o_cinv, o_dp, o_rtol, _o_t, o_k1, o_k2, o_ang, _o_z, _end = layout(ip)
+    dof = 6 + n
+    if prepared:
+        singular = abs(math.cos(q[4])) < PITCH_SINGULARITY_TOL
+    else:
+        singular = _kinematics_and_values(q, fp, ip, work)
+    o = mt + 3
+    R = _carve(work, o, 3, 3)
+    o += 9
+    T = _carve(work, o, 3, 3)
+    o += 9
+    Jlin = _carve(work, o, 3, dof)
+    o += 3 * dof
+    o += 9 * (n + 1) + 3 * (n + 1) + 27
     Jt = _carve(work, o, mt, dof)
-    o += mt * dof
-    Jrow = _carve(work, o, mt, dof)
     o += mt * dof
     v = work[o : o + mt]
     o += mt
     aoffs = work[o : o + nt + 1]
     o += nt + 1
-    pw = work[o:]
-    if prepared:
-        singular = abs(math.cos(q[4])) < PITCH_SINGULARITY_TOL
-    else:
-        singular = kinematics(q, dh, mount, R, T, grasper, Jlin, F, P, ks)
-        for i in range(nt):
-            task_value(types[i], q, grasper, sigma[offs[i] : offs[i + 1]])
+    asupp = work[o : o + 2 * nt]
+    o += 2 * nt
+    tmp = work[o : o + dof]
+    o += dof
     aoffs[0] = 0.0
     na = 0
     row = 0
+    b0 = IP_HEADER + 2 * nt
     for i in range(nt):
-        a, b = offs[i], offs[i + 1]
-        if not active[i]:
+        if active[i] == 0:
             continue
-        if singular and uses_euler_rates(types[i]):
+        ttype = ip[IP_HEADER + i]
+        if singular and uses_euler_rates(ttype):
             return SINGULAR
-        m = b - a
-        Ji = Jrow[row : row + m]
-        task_jacobian(types[i], R, T, Jlin, Ji)
+        a = ip[b0 + i]
+        m = ip[b0 + i + 1] - a
+        weighted_rows(ttype, m, R, T, Jlin, fp, o_cinv, diag_w, Jt, row, tmp)
+        ki1, ki2 = fp[o_k1 + i], fp[o_k2 + i]
         for r in range(m):
-            e = sigma_d[a + r] - sigma[a + r]
-            if ang[a + r] != 0.0:
+            e = sigma_d[a + r] - work[a + r]
+            if fp[o_ang + a + r] != 0.0:
                 e = wrap_angle(e)
-            v[row + r] = k2[i] * e + k1[i] * sigma_dot_d[a + r]
-            # J~ = J C^{-T}
-            for c in range(dof):
-                if diag_w:
-                    Jt[row + r, c] = Ji[r, c] * cinv_t[c, c]
-                else:
-                    acc = 0.0
-                    for j in range(dof):
-                        acc += Ji[r, j] * cinv_t[j, c]
-                    Jt[row + r, c] = acc
+            v[row + r] = ki2 * e + ki1 * sigma_dot_d[a + r]
+        if diag_w:
+            lo, hi = task_support(ttype, dof)
+        else:
+            lo, hi = 0, dof
+        asupp[2 * na] = lo
+        asupp[2 * na + 1] = hi
         row += m
         na += 1
         aoffs[na] = row
-    priority_solve(Jt[:row], v[:row], aoffs, na, method, code, dp, rtol, cinv_t, diag_w, zeta, pw)
+    priority_solve(
+        Jt[:row],
+        v,
+        aoffs,
+        asupp,
+        na,
+        method,
+        code,
+        fp[o_dp:o_rtol],
+        fp[o_rtol],
+        fp,
+        o_cinv,
+        diag_w,
+        zeta,
+        work,
+        o,
+    )
     return OK
-
-
-@njit(cache=True, fastmath=False, error_model="numpy")
-def prepare_state(q, fp, ip, work):  # type: ignore[no-untyped-def]
-    """Kinematics and every task's value at ``q`` into ``work`` (as :func:`_step_core`)."""
-    nt = ip[IP_T]
-    none = np.zeros(nt, dtype=np.bool_)
-    zeta = np.empty(6 + ip[IP_N])
-    _step_core(q, fp[:0], fp[:0], none, fp, ip, zeta, work, False)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
 def step_kernel(q, sigma_d, sigma_dot_d, active, fp, ip, zeta, work):  # type: ignore[no-untyped-def]
     """One control step into ``zeta`` (6+n,); returns :data:`OK` or :data:`SINGULAR`.
 
-    ``work`` is a scratch array of :func:`work_size` floats (reused across calls).
+    ``active`` (n_tasks,) int64 flags; ``work`` a scratch array of :func:`work_size` floats
+    (reused across calls).
     """
     return _step_core(q, sigma_d, sigma_dot_d, active, fp, ip, zeta, work, False)
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def step_default_kernel(q, fp, ip, zeta, work):  # type: ignore[no-untyped-def]
+    """:func:`step_kernel` with the packed defaults: targets, zero rates, every task active.
+
+    Fewer arguments than :func:`step_kernel`, so a cheaper call from Python.
+    """
+    nt = ip[IP_T]
+    mt = ip[IP_M]
+    lay = layout(ip)
+    o_t, o_z = lay[5], lay[9]
+    o_act = IP_HEADER + 3 * nt + 1
+    return _step_core(
+        q,
+        fp[o_t : o_t + mt],
+        fp[o_z : o_z + mt],
+        ip[o_act : o_act + nt],
+        fp,
+        ip,
+        zeta,
+        work,
+        False,
+    )
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
@@ -818,34 +1021,61 @@ def step_batch_kernel(Q, sigma_d, sigma_dot_d, active, fp, ip, Z, status, chunks
     """:func:`step_kernel` for every row of ``Q`` (B, 6+n), in parallel (numba prange).
 
     ``sigma_d``/``sigma_dot_d`` are (B, m_total), ``Z`` (B, 6+n) and ``status`` (B,) outputs.
-    The states are split into ``chunks`` contiguous chunks, each with its own scratch.
+    The states are split into ``chunks`` contiguous chunks. Each chunk works on its own
+    copies of everything it reads (problem, flags, one state at a time) and its own
+    scratch, so the threads share no array in the loop but the outputs: no reference-count
+    traffic on a shared array, no false sharing.
     """
     B = Q.shape[0]
+    dof = Q.shape[1]
+    mt = sigma_d.shape[1]
     size = work_size(ip)
     for c in prange(chunks):
         work = np.empty(size)
+        fpl = fp.copy()
+        ipl = ip.copy()
+        act = active.copy()
+        q = np.empty(dof)
+        sd = np.empty(mt)
+        sr = np.empty(mt)
+        z = np.empty(dof)
         lo = (B * c) // chunks
         hi = (B * (c + 1)) // chunks
         for b in range(lo, hi):
-            status[b] = _step_core(
-                Q[b], sigma_d[b], sigma_dot_d[b], active, fp, ip, Z[b], work, False
-            )
+            for j in range(dof):
+                q[j] = Q[b, j]
+            for j in range(mt):
+                sd[j] = sigma_d[b, j]
+                sr[j] = sigma_dot_d[b, j]
+            status[b] = _step_core(q, sd, sr, act, fpl, ipl, z, work, False)
+            for j in range(dof):
+                Z[b, j] = z[j]
 
 
 # -- the closed loop ---------------------------------------------------------------------------
 @njit(cache=True, fastmath=False, error_model="numpy")
 def se3_step(p, R, nu, dt, p_out, R_out):  # type: ignore[no-untyped-def]
-    """Exact SE(3) step of the body twist ``nu`` held ``dt`` s (:func:`..integrate.se3_step`)."""
+    """Exact SE(3) step of the body twist ``nu`` held ``dt`` s (:func:`..integrate.se3_step`).
+
+    ``R_out = R exp(K)``, ``p_out = p + R V lin`` with ``K = S(phi)``, ``phi = omega dt``;
+    written with scalars (no scratch): the same operations as the matrix form.
+    """
     ph0, ph1, ph2 = nu[3] * dt, nu[4] * dt, nu[5] * dt
     theta = math.sqrt(ph0 * ph0 + ph1 * ph1 + ph2 * ph2)
-    K = np.zeros((3, 3))
-    K[0, 1], K[0, 2] = -ph2, ph1
-    K[1, 0], K[1, 2] = ph2, -ph0
-    K[2, 0], K[2, 1] = -ph1, ph0
-    K2 = np.empty((3, 3))
-    for r in range(3):
-        for c in range(3):
-            K2[r, c] = K[r, 0] * K[0, c] + K[r, 1] * K[1, c] + K[r, 2] * K[2, c]
+    # K = [[0, -ph2, ph1], [ph2, 0, -ph0], [-ph1, ph0, 0]]
+    k00, k01, k02 = 0.0, -ph2, ph1
+    k10, k11, k12 = ph2, 0.0, -ph0
+    k20, k21, k22 = -ph1, ph0, 0.0
+    # K2 = K @ K, row by row, products in the order of the matrix loop
+    q00 = k00 * k00 + k01 * k10 + k02 * k20
+    q01 = k00 * k01 + k01 * k11 + k02 * k21
+    q02 = k00 * k02 + k01 * k12 + k02 * k22
+    q10 = k10 * k00 + k11 * k10 + k12 * k20
+    q11 = k10 * k01 + k11 * k11 + k12 * k21
+    q12 = k10 * k02 + k11 * k12 + k12 * k22
+    q20 = k20 * k00 + k21 * k10 + k22 * k20
+    q21 = k20 * k01 + k21 * k11 + k22 * k21
+    q22 = k20 * k02 + k21 * k12 + k22 * k22
     if theta < 1e-6:
         A = 1.0 - theta**2 / 6.0
         B = 0.5 - theta**2 / 24.0
@@ -854,20 +1084,19 @@ def se3_step(p, R, nu, dt, p_out, R_out):  # type: ignore[no-untyped-def]
         A = math.sin(theta) / theta
         B = (1.0 - math.cos(theta)) / theta**2
         C = (theta - math.sin(theta)) / theta**3
-    E = np.empty((3, 3))
-    V = np.empty((3, 3))
+    e00, e01, e02 = 1.0 + A * k00 + B * q00, A * k01 + B * q01, A * k02 + B * q02
+    e10, e11, e12 = A * k10 + B * q10, 1.0 + A * k11 + B * q11, A * k12 + B * q12
+    e20, e21, e22 = A * k20 + B * q20, A * k21 + B * q21, 1.0 + A * k22 + B * q22
+    l0, l1, l2 = nu[0] * dt, nu[1] * dt, nu[2] * dt
+    lin0 = (1.0 + B * k00 + C * q00) * l0 + (B * k01 + C * q01) * l1 + (B * k02 + C * q02) * l2
+    lin1 = (B * k10 + C * q10) * l0 + (1.0 + B * k11 + C * q11) * l1 + (B * k12 + C * q12) * l2
+    lin2 = (B * k20 + C * q20) * l0 + (B * k21 + C * q21) * l1 + (1.0 + B * k22 + C * q22) * l2
     for r in range(3):
-        for c in range(3):
-            eye = 1.0 if r == c else 0.0
-            E[r, c] = eye + A * K[r, c] + B * K2[r, c]
-            V[r, c] = eye + B * K[r, c] + C * K2[r, c]
-    lin = np.empty(3)
-    for r in range(3):
-        lin[r] = V[r, 0] * (nu[0] * dt) + V[r, 1] * (nu[1] * dt) + V[r, 2] * (nu[2] * dt)
-    for r in range(3):
-        p_out[r] = p[r] + (R[r, 0] * lin[0] + R[r, 1] * lin[1] + R[r, 2] * lin[2])
-        for c in range(3):
-            R_out[r, c] = R[r, 0] * E[0, c] + R[r, 1] * E[1, c] + R[r, 2] * E[2, c]
+        r0, r1, r2 = R[r, 0], R[r, 1], R[r, 2]
+        p_out[r] = p[r] + (r0 * lin0 + r1 * lin1 + r2 * lin2)
+        R_out[r, 0] = r0 * e00 + r1 * e10 + r2 * e20
+        R_out[r, 1] = r0 * e01 + r1 * e11 + r2 * e21
+        R_out[r, 2] = r0 * e02 + r1 * e12 + r2 * e22
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -947,7 +1176,7 @@ def simulate_kernel(  # type: ignore[no-untyped-def]
     p2 = np.empty(3)
     R2 = np.empty((3, 3))
     q = np.empty(dof)
-    active = np.zeros(nt, dtype=np.bool_)
+    active = np.zeros(nt, dtype=np.int64)
     start = np.zeros(mt)
     work = np.empty(work_size(ip))
     sigma = work[0:mt]  # task values, written by _step_core
@@ -961,7 +1190,7 @@ def simulate_kernel(  # type: ignore[no-untyped-def]
         euler_from_rotation(R, q[3:6])
         q[6:] = joints
         # grasper position and task values at q (State(robot, q)), kept for the solve below
-        prepare_state(q, fp, ip, work)
+        _kinematics_and_values(q, fp, ip, work)
         grasper = work[mt : mt + 3]
         d0, d1, d2 = grasper[0] - obj[0], grasper[1] - obj[1], grasper[2] - obj[2]
         distance = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
@@ -975,7 +1204,7 @@ def simulate_kernel(  # type: ignore[no-untyped-def]
                     or (code == ACT_NEAR and distance <= act_param[i])
                 )
                 if met:
-                    active[i] = True
+                    active[i] = 1
                     start[a:b] = sigma[a:b]
                     activated_at[i] = t
             if active[i]:

@@ -59,6 +59,8 @@ SUPPORTED_TASKS: dict[type[Task], int] = {
     VehicleAttitude: kn.VEHICLE_ATTITUDE,
 }
 
+_step_default = kn.step_default_kernel
+
 _METHOD_CODES = {"paper": kn.PAPER, "augmented": kn.AUGMENTED, "classical": kn.CLASSICAL}
 
 
@@ -187,6 +189,7 @@ class FastController:
                 codes,
                 dims,
                 offs,
+                np.ones(len(self.tasks)),  # the default activity flags: all active
             ]
         ).astype(np.int64)
         target = np.concatenate([t.target for t in self.tasks]) if self.tasks else np.zeros(0)
@@ -205,15 +208,17 @@ class FastController:
                 [t.k1 for t in self.tasks],
                 [t.k2 for t in self.tasks],
                 angular,
+                np.zeros(m_total),  # the default reference rates
             ]
         ).astype(np.float64)
         self._ip: NDArray[np.int64] = ip
         self._fp: FloatArray = fp
         self._dof = dof
+        self._shape = (dof,)
         self._m = m_total
         self._target = np.ascontiguousarray(target, dtype=np.float64)
         self._zero_rate = np.zeros(m_total)
-        self._all_active = np.ones(len(self.tasks), dtype=np.bool_)
+        self._all_active = np.ones(len(self.tasks), dtype=np.int64)
         self._work = np.empty(int(kn.work_size(ip)))
         self.weights = None if weights is None else np.array(weights, dtype=float)
         #: Slice of each task's components in the flat reference arrays, by task name.
@@ -292,19 +297,34 @@ class FastController:
             SingularityError: A task needing ``T(Theta)`` is active at pitch near +-90 deg.
             InputError: Wrong shapes.
         """
-        qv = self._vec(q, self._dof, "q")
-        sd = self._target if sigma_d is None else self._vec(sigma_d, self._m, "sigma_d")
-        sr = self._zero_rate if sigma_dot_d is None else self._vec(sigma_dot_d, self._m, "rate")
-        act = self._all_active if active is None else self._flags(active)
+        qv = q
+        if (
+            type(qv) is not np.ndarray
+            or qv.dtype != np.float64
+            or qv.shape != self._shape
+            or not qv.flags.c_contiguous
+        ):
+            qv = self._vec(q, self._dof, "q")
         zeta = np.empty(self._dof)
-        if kn.step_kernel(qv, sd, sr, act, self._fp, self._ip, zeta, self._work):
+        if sigma_d is None and sigma_dot_d is None and active is None:
+            status = _step_default(qv, self._fp, self._ip, zeta, self._work)
+        else:
+            sd = self._target if sigma_d is None else self._vec(sigma_d, self._m, "sigma_d")
+            sr = (
+                self._zero_rate
+                if sigma_dot_d is None
+                else self._vec(sigma_dot_d, self._m, "sigma_dot_d")
+            )
+            act = self._all_active if active is None else self._flags(active)
+            status = kn.step_kernel(qv, sd, sr, act, self._fp, self._ip, zeta, self._work)
+        if status:
             raise SingularityError(
                 f"Euler-rate map T(Theta) is singular at pitch = {np.degrees(qv[4]):.4f} deg"
             )
         return zeta
 
-    def _flags(self, active: ArrayLike) -> NDArray[np.bool_]:
-        act = np.ascontiguousarray(active, dtype=np.bool_)
+    def _flags(self, active: ArrayLike) -> NDArray[np.int64]:
+        act = np.ascontiguousarray(np.asarray(active, dtype=np.bool_), dtype=np.int64)
         if act.shape != (len(self.tasks),):
             raise InputError(f"active: expected {len(self.tasks)} flags, got shape {act.shape}")
         return act
@@ -347,7 +367,7 @@ class FastController:
         act = self._all_active if active is None else self._flags(active)
         Z = np.empty((B, self._dof))
         status = np.zeros(B, dtype=np.int64)
-        chunks = max(1, min(B, 4 * numba.get_num_threads()))
+        chunks = max(1, min(B, 4 * numba.get_num_threads(), max(1, B // 16)))
         kn.step_batch_kernel(Qa, sd, sr, act, self._fp, self._ip, Z, status, chunks)
         bad = np.flatnonzero(status)
         if bad.size:
