@@ -78,7 +78,7 @@ def validate(model: type[M], data: Any, path: str | None) -> M:
             loc = tuple(err["loc"])
             too_short = bool(loc) and isinstance(loc[-1], int)
             msg = "missing entry (array too short)" if too_short else "missing required key"
-        elif "input" in err and err["type"] != "missing":
+        elif "input" in err and err["type"] != "missing" and key:
             msg = f"{msg} (got {err['input']!r})"
         raise ConfigError(msg, path=path, key=key or None) from None
 

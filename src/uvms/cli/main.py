@@ -15,6 +15,7 @@ COMMANDS: dict[str, str] = {
     "model": "uvms.cli.model_cmd:model",
     "run": "uvms.cli.run_cmd:run",
     "compare": "uvms.cli.compare_cmd:compare",
+    "campaign": "uvms.cli.campaign_cmd:campaign",
 }
 
 

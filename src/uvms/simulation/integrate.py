@@ -9,7 +9,7 @@ import numpy as np
 from uvms._validation import FloatArray
 from uvms.model.rotations import skew
 
-__all__ = ["clamp_joint_rates", "saturate", "se3_step"]
+__all__ = ["clamp_joint_rates", "drift", "saturate", "se3_step"]
 
 
 def se3_step(
@@ -77,3 +77,21 @@ def clamp_joint_rates(
     lo = (limits[:, 0] - joints) / dt
     hi = (limits[:, 1] - joints) / dt
     return np.clip(rates, np.minimum(lo, 0.0), np.maximum(hi, 0.0))
+
+
+def drift(p_world: FloatArray, current_world: FloatArray, dt: float) -> FloatArray:
+    """Move the body origin with a world-frame current held for ``dt`` seconds.
+
+    The kinematic model has no hydrodynamics: an ocean current acts as a drift added to the
+    vehicle's world velocity, ``p_dot = R nu1 + c`` (docs/robustness.md). The attitude and
+    the joints are not affected.
+
+    Args:
+        p_world: (3,) body origin in the world frame, m.
+        current_world: (3,) current in the world frame, m/s.
+        dt: Step, s.
+
+    Returns:
+        The drifted ``p_world + c dt``.
+    """
+    return p_world + current_world * dt

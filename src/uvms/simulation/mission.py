@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from uvms._config import StrictModel, read_toml, validate
 from uvms._validation import FloatArray, as_vector, frozen
@@ -119,15 +119,28 @@ class _MissionSchema(StrictModel):
     # Ranges for `uvms campaign`, validated by uvms.simulation.campaign.
     campaign: dict[str, Any] | None = None
 
-    @model_validator(mode="after")
-    def _times(self) -> _MissionSchema:
-        if not self.dt_s > 0:
-            raise ValueError(f"dt_s must be > 0, got {self.dt_s}")
-        if not self.duration_s >= self.dt_s:
-            raise ValueError(f"duration_s must be >= dt_s, got {self.duration_s}")
-        if not self.tasks:
-            raise ValueError("tasks: a mission needs at least one task")
-        return self
+    # Field validators (not one model validator) so that the error names the key.
+    @field_validator("dt_s")
+    @classmethod
+    def _positive_dt(cls, v: float) -> float:
+        if not v > 0:
+            raise ValueError(f"the step must be > 0 s, got {v}")
+        return v
+
+    @field_validator("duration_s")
+    @classmethod
+    def _duration(cls, v: float, info: ValidationInfo) -> float:
+        dt = info.data.get("dt_s")
+        if not v > 0 or (dt is not None and not v >= dt):
+            raise ValueError(f"the duration must be > 0 s and >= dt_s, got {v}")
+        return v
+
+    @field_validator("tasks")
+    @classmethod
+    def _some_tasks(cls, v: list[_TaskSchema]) -> list[_TaskSchema]:
+        if not v:
+            raise ValueError("a mission needs at least one task")
+        return v
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,27 @@
+"""Robustness campaigns: singularities, unreachable and moving targets, disturbances.
+
+``python -m uvms.robustness.report`` reruns every campaign and rewrites docs/robustness.md and
+its figures (docs/figures/robustness/).
+"""
+
+from uvms.robustness.bounds import zeta_bound
+from uvms.robustness.singularity import (
+    CASES,
+    RULES,
+    CaseRecord,
+    SingularityCase,
+    TaskDef,
+    run_case,
+    run_singularity_campaign,
+)
+
+__all__ = [
+    "CASES",
+    "RULES",
+    "CaseRecord",
+    "SingularityCase",
+    "TaskDef",
+    "run_case",
+    "run_singularity_campaign",
+    "zeta_bound",
+]

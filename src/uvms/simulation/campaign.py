@@ -1,0 +1,835 @@
+"""Campaigns: many randomised variants of one mission, run in parallel, and their aggregate.
+
+A mission file's optional ``[campaign]`` table gives uniform ranges for the initial pose, the
+object position, the task gains and a constant ocean current (``docs/campaigns.md``).
+:func:`run_campaign` draws one variant per run index, runs them on local processes
+(:class:`concurrent.futures.ProcessPoolExecutor`) or on a Dask ``distributed`` cluster, and
+returns a :class:`CampaignResult` whose :meth:`~CampaignResult.save` writes ``runs.csv``,
+``runs.jsonl``, ``aggregate.json`` and ``histogram.png``.
+
+Seeding: ``np.random.SeedSequence(seed).spawn(runs)`` gives one child per run index; each
+parameter of run ``i`` is drawn from its own stream, the child's sub-sequence
+``spawn_key = (i, stream)`` (:data:`STREAMS`). Run ``i``'s variant therefore depends only on
+the seed, ``i`` and that parameter's range, never on the number of workers, the engine or the
+order in which runs finish.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import io
+import json
+import math
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import AfterValidator, Field
+
+from uvms._config import StrictModel, read_toml, validate
+from uvms._io import atomic_output_dir
+from uvms.control.priority import METHODS
+from uvms.errors import ConfigError, InputError, UvmsError
+from uvms.simulation.mission import Mission, bundled_missions, mission_from_dict
+from uvms.simulation.simulate import simulate
+from uvms.tasks import TASK_TYPES
+
+__all__ = [
+    "CSV_SUMMARY_KEYS",
+    "STREAMS",
+    "CampaignResult",
+    "CampaignSpec",
+    "ClusterError",
+    "RunRecord",
+    "campaign_from_dict",
+    "run_campaign",
+    "sample_variant",
+]
+
+#: Random stream of each sampled parameter (the last entry of its SeedSequence spawn key).
+#: Per-task gain factors use stream ``STREAMS["gains"] + task index``.
+STREAMS: dict[str, int] = {
+    "initial_position_m": 0,
+    "initial_rpy_deg": 1,
+    "object_position_m": 2,
+    "gain_scale": 3,
+    "current_m_s": 4,
+    "gains": 100,
+}
+
+#: Summary entries copied into ``runs.csv`` (``wall_time_s`` is left out: it is not
+#: reproducible).
+CSV_SUMMARY_KEYS: tuple[str, ...] = (
+    "final_grasper_error_m",
+    "position_settle_time_s",
+    "yaw_settle_time_s",
+    "max_abs_roll_deg",
+    "max_abs_pitch_deg",
+    "max_zeta_norm",
+    "max_saturation_scale",
+)
+
+#: Seconds to wait for a Dask scheduler (and for its first worker) before giving up.
+CONNECT_TIMEOUT_S = 10.0
+
+_AXES = ("x", "y", "z")
+_ANGLES = ("roll", "pitch", "yaw")
+_SETTLE_KEYS = ("position_settle_time_s", "yaw_settle_time_s")
+_N_WORST = 5
+
+
+class ClusterError(UvmsError, RuntimeError):
+    """The Dask cluster cannot be used (``distributed`` missing, scheduler unreachable)."""
+
+
+# --------------------------------------------------------------------------- schema
+
+
+def _check_interval(value: tuple[float, float]) -> tuple[float, float]:
+    lo, hi = value
+    if lo > hi:
+        raise ValueError(f"expected [low, high] with low <= high, got [{lo}, {hi}]")
+    return value
+
+
+def _check_factor(value: tuple[float, float]) -> tuple[float, float]:
+    if value[0] <= 0:
+        raise ValueError(f"gain factors must be > 0, got [{value[0]}, {value[1]}]")
+    return value
+
+
+_Number = Annotated[float, Field(strict=True)]
+_Interval = Annotated[tuple[_Number, _Number], AfterValidator(_check_interval)]
+_Interval3 = tuple[_Interval, _Interval, _Interval]
+_Factor = Annotated[_Interval, AfterValidator(_check_factor)]
+
+
+class _CampaignSchema(StrictModel):
+    initial_position_m: _Interval3 | None = None
+    initial_rpy_deg: _Interval3 | None = None
+    object_position_m: _Interval3 | None = None
+    gain_scale: _Factor | None = None
+    gains: dict[str, _Factor] = Field(default_factory=dict)
+    current_m_s: _Interval3 | None = None
+    success_settle_time_s: Annotated[_Number, Field(gt=0)] | None = None
+
+
+class _CampaignFile(StrictModel):
+    campaign: _CampaignSchema
+
+
+Interval = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """The validated ``[campaign]`` table: what to randomise and what counts as success.
+
+    Every range is a closed interval ``(low, high)`` sampled uniformly.
+
+    Attributes:
+        initial_position_m: Per-axis offsets added to ``initial.position_m`` (world, m).
+        initial_rpy_deg: Per-angle offsets added to ``initial.rpy_deg`` (deg).
+        object_position_m: Per-axis offsets added to ``object.position_m`` (world, m).
+        gain_scale: A factor multiplying every task's ``k2``.
+        gains: Per-task factors multiplying that task's ``k2`` (after ``gain_scale``).
+        current_m_s: Absolute range of a constant ocean current (world frame, m/s), written as
+            ``disturbances.current_m_s``.
+        success_settle_time_s: If set, a run succeeds only if its
+            ``position_settle_time_s`` is at most this.
+    """
+
+    initial_position_m: tuple[Interval, Interval, Interval] | None = None
+    initial_rpy_deg: tuple[Interval, Interval, Interval] | None = None
+    object_position_m: tuple[Interval, Interval, Interval] | None = None
+    gain_scale: Interval | None = None
+    gains: dict[str, Interval] = field(default_factory=dict)
+    current_m_s: tuple[Interval, Interval, Interval] | None = None
+    success_settle_time_s: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The table as plain lists (JSON-ready), without the unset keys."""
+        out: dict[str, Any] = {}
+        for key in (
+            "initial_position_m",
+            "initial_rpy_deg",
+            "object_position_m",
+            "gain_scale",
+            "current_m_s",
+            "success_settle_time_s",
+        ):
+            value = getattr(self, key)
+            if value is not None:
+                out[key] = json.loads(json.dumps(value))
+        if self.gains:
+            out["gains"] = {k: list(v) for k, v in self.gains.items()}
+        return out
+
+
+def _task_names(data: dict[str, Any]) -> list[str]:
+    names = []
+    for entry in data.get("tasks", []):
+        cls = TASK_TYPES.get(entry.get("type", ""))
+        names.append(entry.get("name") or (cls.default_name if cls is not None else "task"))
+    return names
+
+
+def campaign_from_dict(data: dict[str, Any], path: str | None = None) -> CampaignSpec:
+    """Validate the ``[campaign]`` table of a parsed mission file.
+
+    A mission without the table gives an empty spec (every run is the nominal mission).
+
+    Args:
+        data: The parsed mission file (the whole file, not only the table).
+        path: The file's path, for messages.
+
+    Raises:
+        ConfigError: Naming the file and the key ``campaign.<...>`` that is wrong.
+    """
+    table = data.get("campaign")
+    if table is None:
+        return CampaignSpec()
+    schema = validate(_CampaignFile, {"campaign": table}, path).campaign
+    names = _task_names(data)
+    for name in schema.gains:
+        if name not in names:
+            raise ConfigError(
+                f"no task named {name!r} in this mission (tasks: {', '.join(names)})",
+                path=path,
+                key=f"campaign.gains.{name}",
+            )
+    return CampaignSpec(
+        initial_position_m=schema.initial_position_m,
+        initial_rpy_deg=schema.initial_rpy_deg,
+        object_position_m=schema.object_position_m,
+        gain_scale=schema.gain_scale,
+        gains=dict(schema.gains),
+        current_m_s=schema.current_m_s,
+        success_settle_time_s=schema.success_settle_time_s,
+    )
+
+
+# --------------------------------------------------------------------------- sampling
+
+
+def _stream(child: np.random.SeedSequence, stream: int) -> np.random.Generator:
+    key = (*child.spawn_key, stream)
+    return np.random.default_rng(np.random.SeedSequence(child.entropy, spawn_key=key))
+
+
+def _uniform3(child: np.random.SeedSequence, name: str, ranges: Sequence[Interval]) -> list[float]:
+    lo = np.array([r[0] for r in ranges], dtype=float)
+    hi = np.array([r[1] for r in ranges], dtype=float)
+    return [float(v) for v in _stream(child, STREAMS[name]).uniform(lo, hi)]
+
+
+def sample_variant(
+    data: dict[str, Any], spec: CampaignSpec, child: np.random.SeedSequence
+) -> tuple[dict[str, Any], dict[str, float]]:
+    """Draw one variant of a mission.
+
+    Args:
+        data: The parsed mission file (not modified).
+        spec: The campaign ranges.
+        child: The run's seed sequence (``SeedSequence(seed).spawn(runs)[i]``).
+
+    Returns:
+        ``(variant, params)``: the perturbed mission dict (without its ``campaign`` table) and
+        the sampled parameters under flat names (``initial_dx_m``, ``initial_droll_deg``,
+        ``object_dx_m``, ``gain_scale``, ``gain_<task>``, ``current_x_m_s``, ...).
+    """
+    variant = copy.deepcopy(data)
+    variant.pop("campaign", None)
+    params: dict[str, float] = {}
+    initial = variant.setdefault("initial", {})
+    if spec.initial_position_m is not None:
+        d = _uniform3(child, "initial_position_m", spec.initial_position_m)
+        nominal = initial.get("position_m", [0.0, 0.0, 0.0])
+        initial["position_m"] = [float(a) + b for a, b in zip(nominal, d, strict=True)]
+        params.update({f"initial_d{a}_m": v for a, v in zip(_AXES, d, strict=True)})
+    if spec.initial_rpy_deg is not None:
+        d = _uniform3(child, "initial_rpy_deg", spec.initial_rpy_deg)
+        nominal = initial.get("rpy_deg", [0.0, 0.0, 0.0])
+        initial["rpy_deg"] = [float(a) + b for a, b in zip(nominal, d, strict=True)]
+        params.update({f"initial_d{a}_deg": v for a, v in zip(_ANGLES, d, strict=True)})
+    if spec.object_position_m is not None:
+        d = _uniform3(child, "object_position_m", spec.object_position_m)
+        obj = variant.setdefault("object", {})
+        nominal = obj.get("position_m", [0.0, 0.0, 0.0])
+        obj["position_m"] = [float(a) + b for a, b in zip(nominal, d, strict=True)]
+        params.update({f"object_d{a}_m": v for a, v in zip(_AXES, d, strict=True)})
+    scale = 1.0
+    if spec.gain_scale is not None:
+        lo, hi = spec.gain_scale
+        scale = float(_stream(child, STREAMS["gain_scale"]).uniform(lo, hi))
+        params["gain_scale"] = scale
+    names = _task_names(variant)
+    factors: dict[str, float] = {}
+    for index, name in enumerate(names):
+        if name in spec.gains:
+            lo, hi = spec.gains[name]
+            factor = float(_stream(child, STREAMS["gains"] + index).uniform(lo, hi))
+            factors[name] = factor
+            params[f"gain_{name}"] = factor
+    if spec.gain_scale is not None or factors:
+        for entry, name in zip(variant.get("tasks", []), names, strict=True):
+            entry["k2"] = float(entry.get("k2", 1.0)) * scale * factors.get(name, 1.0)
+    if spec.current_m_s is not None:
+        c = _uniform3(child, "current_m_s", spec.current_m_s)
+        variant.setdefault("disturbances", {})["current_m_s"] = c
+        params.update({f"current_{a}_m_s": v for a, v in zip(_AXES, c, strict=True)})
+    return variant, params
+
+
+# --------------------------------------------------------------------------- results
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One run of a campaign.
+
+    Attributes:
+        index: Run index, 0..runs-1 (its seed is ``SeedSequence(seed).spawn(runs)[index]``).
+        params: The sampled parameters (:func:`sample_variant`).
+        summary: The run's ``summary.json`` content, or ``None`` if it raised.
+        error: ``"<ExceptionType>: message"`` if the run raised, else ``None``.
+        success: The campaign's verdict: no error, ``summary["success"]`` and, if the
+            campaign sets ``success_settle_time_s``, settled in time.
+        reason: Why it is not a success (``None`` if it is).
+    """
+
+    index: int
+    params: dict[str, float]
+    summary: dict[str, Any] | None
+    error: str | None
+    success: bool
+    reason: str | None
+
+    @property
+    def status(self) -> str:
+        """``"ok"`` (success), ``"failed"`` (ran, not a success) or ``"error"`` (raised)."""
+        if self.error is not None:
+            return "error"
+        return "ok" if self.success else "failed"
+
+    def value(self, key: str) -> Any:
+        """A summary entry, ``None`` if the run raised or the entry is missing."""
+        return None if self.summary is None else self.summary.get(key)
+
+    def to_json(self) -> dict[str, Any]:
+        """The record as a JSON-ready dict (one line of ``runs.jsonl``)."""
+        return {
+            "index": self.index,
+            "status": self.status,
+            "success": self.success,
+            "reason": self.reason,
+            "error": self.error,
+            "params": self.params,
+            "summary": self.summary,
+        }
+
+
+def _verdict(
+    summary: dict[str, Any] | None, error: str | None, limit: float | None
+) -> tuple[bool, str | None]:
+    if error is not None or summary is None:
+        return False, error or "no summary"
+    if not summary.get("success"):
+        return False, summary.get("failure_reason") or "not a success"
+    settle = summary.get("position_settle_time_s")
+    if limit is not None and (settle is None or settle > limit):
+        return False, f"position settle time {settle} s > success_settle_time_s {limit} s"
+    return True, None
+
+
+def _stats(values: Sequence[float]) -> dict[str, float | None]:
+    if not values:
+        return {"min": None, "p10": None, "median": None, "p90": None, "max": None}
+    a = np.asarray(values, dtype=float)
+    p10, median, p90 = np.percentile(a, [10.0, 50.0, 90.0])
+    return {
+        "min": float(a.min()),
+        "p10": float(p10),
+        "median": float(median),
+        "p90": float(p90),
+        "max": float(a.max()),
+    }
+
+
+@dataclass(frozen=True)
+class CampaignResult:
+    """What :func:`run_campaign` returns.
+
+    Attributes:
+        mission: The mission's name.
+        source: The mission file.
+        spec: The campaign ranges.
+        seed: The root seed.
+        runs: One record per run, ordered by index.
+        engine: ``"local-processes"`` or ``"dask-distributed"``.
+        workers: Worker processes (local) or worker threads of the cluster (Dask).
+        scheduler: The Dask scheduler address, or ``None``.
+        method: The priority method override, or ``None`` (each mission's own).
+        wall_time_s: Elapsed time of the whole campaign, s.
+    """
+
+    mission: str
+    source: str
+    spec: CampaignSpec
+    seed: int
+    runs: list[RunRecord]
+    engine: str
+    workers: int
+    scheduler: str | None = None
+    method: str | None = None
+    wall_time_s: float = 0.0
+
+    @property
+    def success_rate(self) -> float:
+        """Fraction of runs that succeeded."""
+        return sum(r.success for r in self.runs) / len(self.runs) if self.runs else 0.0
+
+    def aggregate(self) -> dict[str, Any]:
+        """The content of ``aggregate.json`` (docs/campaigns.md lists its keys)."""
+        ran = [r for r in self.runs if r.summary is not None]
+        settle: dict[str, Any] = {}
+        for key in _SETTLE_KEYS:
+            values = [float(r.value(key)) for r in ran if r.value(key) is not None]
+            settle[key] = {
+                "settled": len(values),
+                "never_settled": len(ran) - len(values),
+                **_stats(values),
+            }
+        errors = [float(r.value("final_grasper_error_m")) for r in ran]
+        worst_error = sorted(ran, key=lambda r: (-float(r.value("final_grasper_error_m")), r.index))
+        worst: dict[str, Any] = {
+            "final_grasper_error_m": [
+                {
+                    "index": r.index,
+                    "final_grasper_error_m": r.value("final_grasper_error_m"),
+                    "params": r.params,
+                }
+                for r in worst_error[:_N_WORST]
+            ]
+        }
+        for key in _SETTLE_KEYS:
+            slowest = sorted(ran, key=lambda r: (-_settle_or_inf(r.value(key)), r.index))
+            worst[key] = [
+                {"index": r.index, key: r.value(key), "params": r.params}
+                for r in slowest[:_N_WORST]
+            ]
+        return {
+            "mission": self.mission,
+            "source": self.source,
+            "runs": len(self.runs),
+            "seed": self.seed,
+            "seeding": "numpy SeedSequence(seed).spawn(runs); parameter streams per run",
+            "engine": self.engine,
+            "workers": self.workers,
+            "scheduler": self.scheduler,
+            "method": self.method,
+            "campaign": self.spec.to_dict(),
+            "succeeded": sum(r.success for r in self.runs),
+            "failed": sum(r.status == "failed" for r in self.runs),
+            "errors": sum(r.status == "error" for r in self.runs),
+            "success_rate": self.success_rate,
+            "success_settle_time_s": self.spec.success_settle_time_s,
+            "settle_time_s": settle,
+            "final_grasper_error_m": _stats(errors),
+            "worst": worst,
+            "error_messages": {str(r.index): r.error for r in self.runs if r.error is not None},
+            "wall_time_s": self.wall_time_s,
+        }
+
+    def csv_text(self) -> str:
+        """The content of ``runs.csv``: one row per run, identical for identical seeds.
+
+        Columns: ``index, status, success``, the sampled parameters, :data:`CSV_SUMMARY_KEYS`,
+        ``reason``. Floats are written in full (shortest round-trip) precision; ``null`` is
+        an empty cell.
+        """
+        param_keys: list[str] = []
+        for r in self.runs:
+            param_keys += [k for k in r.params if k not in param_keys]
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(["index", "status", "success", *param_keys, *CSV_SUMMARY_KEYS, "reason"])
+        for r in self.runs:
+            writer.writerow(
+                [
+                    r.index,
+                    r.status,
+                    int(r.success),
+                    *(_cell(r.params.get(k)) for k in param_keys),
+                    *(_cell(r.value(k)) for k in CSV_SUMMARY_KEYS),
+                    r.reason or "",
+                ]
+            )
+        return buf.getvalue()
+
+    def save(self, directory: str | Path) -> Path:
+        """Write ``runs.csv``, ``runs.jsonl``, ``aggregate.json`` and ``histogram.png``.
+
+        The files are written to a temporary folder and moved into ``directory`` only when
+        all are complete (:func:`uvms._io.atomic_output_dir`).
+
+        Returns:
+            The output folder.
+        """
+        out = Path(directory)
+        with atomic_output_dir(out) as tmp:
+            (tmp / "runs.csv").write_text(self.csv_text())
+            with (tmp / "runs.jsonl").open("w") as fh:
+                for r in self.runs:
+                    fh.write(json.dumps(r.to_json()) + "\n")
+            (tmp / "aggregate.json").write_text(json.dumps(self.aggregate(), indent=2) + "\n")
+            self.save_histogram(tmp / "histogram.png")
+        return out
+
+    def save_histogram(self, path: str | Path) -> None:
+        """Histograms of the two settle times and of the final grasper error (PNG, Agg)."""
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+        from matplotlib.ticker import MaxNLocator, NullFormatter
+
+        ran = [r for r in self.runs if r.summary is not None]
+        fig = Figure(figsize=(13.0, 4.0), layout="constrained")
+        FigureCanvasAgg(fig)
+        axes = fig.subplots(1, 3)
+        panels = (
+            ("position_settle_time_s", "grasper position settle time (s)"),
+            ("yaw_settle_time_s", "heading (yaw) settle time (s)"),
+        )
+        for ax, (key, label) in zip(axes[:2], panels, strict=True):
+            values = [float(r.value(key)) for r in ran if r.value(key) is not None]
+            never = len(ran) - len(values)
+            if values:
+                ax.hist(values, bins=min(30, max(5, len(values) // 2)), color="tab:blue")
+            if key == "position_settle_time_s" and self.spec.success_settle_time_s is not None:
+                ax.axvline(
+                    self.spec.success_settle_time_s,
+                    color="tab:red",
+                    linestyle="--",
+                    label=f"success limit {self.spec.success_settle_time_s:g} s",
+                )
+                ax.legend(loc="upper left")
+            ax.set_xlabel(label)
+            ax.set_ylabel("runs")
+            ax.set_title(f"{len(values)} settled, {never} never settled")
+        errors = np.array([float(r.value("final_grasper_error_m")) for r in ran])
+        ax = axes[2]
+        finite = errors[np.isfinite(errors) & (errors > 0)]
+        if finite.size:
+            lo, hi = float(finite.min()), float(finite.max())
+            if hi > 10 * lo:
+                bins: Any = np.geomspace(lo, hi, min(30, max(5, finite.size // 2)) + 1)
+                ax.set_xscale("log")
+                ax.xaxis.set_minor_formatter(NullFormatter())
+            else:
+                bins = min(30, max(5, finite.size // 2))
+            ax.hist(finite, bins=bins, color="tab:green")
+        ax.set_xlabel("final grasper-to-object distance (m)")
+        ax.set_ylabel("runs")
+        ax.set_title("final grasper error")
+        for a in axes:
+            a.yaxis.set_major_locator(MaxNLocator(integer=True))
+        fig.suptitle(
+            f"{self.mission}: {len(self.runs)} runs, seed {self.seed}, "
+            f"success {100 * self.success_rate:.1f} %"
+        )
+        fig.savefig(path, dpi=100)
+
+
+def _settle_or_inf(value: Any) -> float:
+    return math.inf if value is None else float(value)
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return str(int(value))
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+# --------------------------------------------------------------------------- execution
+
+_Item = tuple[int, Mission]
+_Outcome = tuple[int, dict[str, Any] | None, str | None]
+
+
+def simulate_best(mission: Mission, method: str | None = None) -> dict[str, Any]:
+    """Summary of one run on the compiled fast path if it supports the mission, else on the
+    NumPy reference; ``summary["simulator"]`` says which (``"fast"`` or ``"reference"``).
+
+    The choice depends on the mission alone, so it is the same for a run on any worker.
+    """
+    from uvms.errors import ControlError
+    from uvms.fast import simulate_fast
+
+    try:
+        summary = simulate_fast(mission, method=method).summary
+        summary["simulator"] = "fast"
+    except ControlError:
+        summary = simulate(mission, method=method).summary
+        summary["simulator"] = "reference"
+    return summary
+
+
+def _run_chunk(items: list[_Item], method: str | None = None) -> list[_Outcome]:
+    """Simulate a chunk of variants (in a worker); an exception is a result, not a crash."""
+    out: list[_Outcome] = []
+    for index, mission in items:
+        try:
+            out.append((index, simulate_best(mission, method=method), None))
+        except Exception as exc:  # a failing run is data for the campaign
+            out.append((index, None, f"{type(exc).__name__}: {exc}"))
+    return out
+
+
+def _resolve(mission: str | Path) -> tuple[dict[str, Any], str]:
+    text = str(mission)
+    if text in bundled_missions():
+        ref = resources.files("uvms") / "data" / "missions" / f"{text}.toml"
+        with resources.as_file(ref) as p:
+            return read_toml(p), str(p)
+    p = Path(text)
+    if p.suffix != ".toml" and not p.exists():
+        raise ConfigError(
+            f"unknown mission '{text}': not a bundled mission ({', '.join(bundled_missions())}) "
+            "nor a .toml file"
+        )
+    return read_toml(p), str(p)
+
+
+def _check_current_supported(data: dict[str, Any], path: str) -> None:
+    probe = copy.deepcopy(data)
+    probe.pop("campaign", None)
+    probe.setdefault("disturbances", {})["current_m_s"] = [0.0, 0.0, 0.0]
+    try:
+        mission_from_dict(probe, path)
+    except ConfigError as exc:
+        if exc.key is not None and exc.key.startswith("disturbances"):
+            raise ConfigError(
+                "this uvms's mission schema has no disturbances.current_m_s; "
+                "remove campaign.current_m_s",
+                path=path,
+                key="campaign.current_m_s",
+            ) from None
+        raise
+
+
+def _chunks(items: list[_Item], workers: int) -> list[list[_Item]]:
+    size = max(1, min(16, math.ceil(len(items) / (4 * workers))))
+    return [items[i : i + size] for i in range(0, len(items), size)]
+
+
+def _progress_bar(total: int, enabled: bool, desc: str) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total,
+        desc=desc,
+        unit="run",
+        disable=not (enabled and sys.stderr.isatty()),
+        file=sys.stderr,
+    )
+
+
+def _failed_chunk(chunk: list[_Item], exc: BaseException) -> list[_Outcome]:
+    return [(index, None, f"{type(exc).__name__}: {exc}") for index, _ in chunk]
+
+
+def _run_local(
+    chunks: list[list[_Item]], workers: int, method: str | None, update: Callable[[int], None]
+) -> list[_Outcome]:
+    outcomes: list[_Outcome] = []
+    if workers == 1:
+        for chunk in chunks:
+            outcomes += _run_chunk(chunk, method)
+            update(len(chunk))
+        return outcomes
+    context = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    try:
+        futures: dict[Future[list[_Outcome]], list[_Item]] = {
+            pool.submit(_run_chunk, chunk, method): chunk for chunk in chunks
+        }
+        for fut in as_completed(futures):
+            chunk = futures[fut]
+            try:
+                outcomes += fut.result()
+            except Exception as exc:  # a dead worker process: its runs fail, the rest go on
+                outcomes += _failed_chunk(chunk, exc)
+            update(len(chunk))
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+    return outcomes
+
+
+def _run_dask(
+    items: list[_Item],
+    scheduler: str,
+    method: str | None,
+    update: Callable[[int], None],
+    timeout_s: float,
+) -> tuple[list[_Outcome], int]:
+    try:
+        import distributed
+    except ImportError:
+        raise ClusterError(
+            "--scheduler needs Dask distributed, which is not installed "
+            "(pip install 'uvms[cluster]')"
+        ) from None
+    try:
+        client = distributed.Client(scheduler, timeout=timeout_s, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ClusterError(
+            f"cannot connect to the Dask scheduler at {scheduler!r} within {timeout_s:g} s "
+            f"({type(exc).__name__}: {exc})"
+        ) from None
+    try:
+        try:
+            client.wait_for_workers(1, timeout=timeout_s)
+        except (OSError, TimeoutError) as exc:
+            raise ClusterError(
+                f"the Dask scheduler at {scheduler!r} has no worker after {timeout_s:g} s"
+            ) from exc
+        workers = int(sum(client.nthreads().values()))
+        chunks = _chunks(items, max(1, workers))
+        futures = client.map(_run_chunk, chunks, method=method, pure=False)
+        by_key = {fut.key: chunk for fut, chunk in zip(futures, chunks, strict=True)}
+        outcomes: list[_Outcome] = []
+        for fut in distributed.as_completed(futures, loop=client.loop):
+            chunk = by_key[fut.key]
+            try:
+                outcomes += fut.result()
+            except Exception as exc:  # a killed worker: its runs fail, the rest go on
+                outcomes += _failed_chunk(chunk, exc)
+            update(len(chunk))
+    finally:
+        client.close()
+    return outcomes, workers
+
+
+def run_campaign(
+    mission: str | Path,
+    runs: int,
+    seed: int = 0,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    method: str | None = None,
+    connect_timeout_s: float | None = None,
+) -> CampaignResult:
+    """Run ``runs`` randomised variants of a mission and collect their summaries.
+
+    Variants are drawn in this process (:func:`sample_variant`), built into missions, and
+    simulated in parallel; results come back ordered by run index. A run that raises is
+    recorded with its error, it does not stop the campaign.
+
+    Args:
+        mission: A bundled mission name or the path of a mission file (its ``[campaign]``
+            table gives the ranges).
+        runs: Number of runs, >= 1.
+        seed: Root seed, >= 0. The same seed gives the same variants and the same summaries
+            (except ``wall_time_s``) whatever the engine and the number of workers.
+        workers: Local worker processes (default ``os.cpu_count()``); 1 runs in this process.
+            Not allowed with ``scheduler``.
+        scheduler: Address of a Dask ``distributed`` scheduler (``tcp://host:port``); runs the
+            campaign on that cluster instead of local processes.
+        progress: Show a progress bar (only when stderr is a terminal).
+        method: Priority method for every run (default: the mission's own).
+        connect_timeout_s: How long to wait for the scheduler and its first worker, s
+            (default :data:`CONNECT_TIMEOUT_S`).
+
+    Returns:
+        The :class:`CampaignResult`.
+
+    Raises:
+        InputError: If ``runs``, ``seed``, ``workers`` or ``method`` is invalid.
+        ConfigError: If the mission file or its ``[campaign]`` table is malformed.
+        ClusterError: If Dask is not installed or the scheduler cannot be reached.
+    """
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise InputError(f"runs: expected an integer >= 1, got {runs!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError(f"seed: expected an integer >= 0, got {seed!r}")
+    if scheduler is not None and workers is not None:
+        raise InputError("workers: the Dask cluster decides its workers; drop workers or scheduler")
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise InputError(f"workers: expected an integer >= 1, got {workers!r}")
+    if method is not None and method not in METHODS:
+        raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+    start = time.perf_counter()
+    data, path = _resolve(mission)
+    spec = campaign_from_dict(data, path)
+    nominal_data = copy.deepcopy(data)
+    nominal_data.pop("campaign", None)
+    nominal = mission_from_dict(nominal_data, path)
+    if spec.current_m_s is not None:
+        _check_current_supported(data, path)
+
+    children = np.random.SeedSequence(seed).spawn(runs)
+    params: list[dict[str, float]] = []
+    items: list[_Item] = []
+    outcomes: list[_Outcome] = []
+    for index, child in enumerate(children):
+        variant, sampled = sample_variant(data, spec, child)
+        params.append(sampled)
+        try:
+            items.append((index, mission_from_dict(variant, path)))
+        except UvmsError as exc:  # this variant is not a valid mission: a failed run
+            outcomes.append((index, None, f"{type(exc).__name__}: {exc}"))
+
+    if scheduler is None:
+        n_workers = max(1, min(workers or os.cpu_count() or 1, len(items) or 1))
+        engine = "local-processes"
+    else:
+        n_workers = 0
+        engine = "dask-distributed"
+    bar = _progress_bar(runs, progress, f"campaign {nominal.name}")
+    try:
+        bar.update(len(outcomes))
+        if items:
+            if scheduler is None:
+                chunks = _chunks(items, n_workers)
+                outcomes += _run_local(chunks, n_workers, method, bar.update)
+            else:
+                timeout = CONNECT_TIMEOUT_S if connect_timeout_s is None else connect_timeout_s
+                done, n_workers = _run_dask(items, scheduler, method, bar.update, timeout)
+                outcomes += done
+    finally:
+        bar.close()
+    outcomes.sort(key=lambda o: o[0])
+    records = []
+    for (index, summary, error), sampled in zip(outcomes, params, strict=True):
+        ok, reason = _verdict(summary, error, spec.success_settle_time_s)
+        records.append(RunRecord(index, sampled, summary, error, ok, reason))
+    return CampaignResult(
+        mission=nominal.name,
+        source=path,
+        spec=spec,
+        seed=seed,
+        runs=records,
+        engine=engine,
+        workers=n_workers,
+        scheduler=scheduler,
+        method=method,
+        wall_time_s=time.perf_counter() - start,
+    )
