@@ -4,14 +4,18 @@ from __future__ import annotations
 
 import math
 import tomllib
+from importlib import resources
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, Strict, ValidationError
 
 from uvms.errors import ConfigError
 
 M = TypeVar("M", bound=BaseModel)
+
+#: A number in a file: an int or a float, never a string or a boolean.
+Num = Annotated[float, Strict()]
 
 
 class StrictModel(BaseModel):
@@ -92,3 +96,40 @@ def check_finite(values: Any, what: str) -> None:
             stack.extend(v)
         elif isinstance(v, float) and not math.isfinite(v):
             raise ValueError(f"{what} must be finite, got {v}")
+
+
+def bundled_names(kind: str) -> list[str]:
+    """Names of the ``.toml`` files shipped in ``uvms/data/<kind>/`` (``robots``, ``missions``)."""
+    folder = resources.files("uvms") / "data" / kind
+    return sorted(
+        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
+    )
+
+
+def read_named_toml(kind: str, name_or_path: str | Path) -> tuple[dict[str, Any], str]:
+    """Read a bundled file by name, or any ``.toml`` file by path.
+
+    Args:
+        kind: The data folder, ``"robots"`` or ``"missions"``.
+        name_or_path: A bundled name (``"robcutt2"``, ``"paper-grasp"``) or a file path.
+
+    Returns:
+        The parsed content and the path it was read from.
+
+    Raises:
+        ConfigError: If the name is not bundled and no such file exists, or the file is bad.
+    """
+    text = str(name_or_path)
+    names = bundled_names(kind)
+    if text in names:
+        ref = resources.files("uvms") / "data" / kind / f"{text}.toml"
+        with resources.as_file(ref) as p:
+            return read_toml(p), str(p)
+    p = Path(text)
+    if p.suffix != ".toml" and not p.exists():
+        singular = kind.removesuffix("s")
+        raise ConfigError(
+            f"unknown {singular} '{text}': not a bundled {singular} ({', '.join(names)}) "
+            "nor a .toml file"
+        )
+    return read_toml(p), str(p)

@@ -63,7 +63,10 @@ def run(
     atomically, into the output folder.
     """
     m = load_mission(mission)
-    bar = tqdm(total=m.steps, unit="step", desc=m.name, disable=not progress, leave=False)
+    # disable=None: a bar on a terminal, none when stderr is a file or a pipe.
+    bar = tqdm(
+        total=m.steps, unit="step", desc=m.name, disable=None if progress else True, leave=False
+    )
 
     def tick(step: int, _total: int) -> None:
         bar.update(step - bar.n)

@@ -79,6 +79,11 @@ PROF_STEP = 0
 PROF_QUINTIC = 1
 PROF_TRAPEZOIDAL = 2
 
+#: Ocean-current codes (the drift of :class:`uvms.simulation.disturbances.Disturbances`).
+DRIFT_NONE = 0
+DRIFT_CONSTANT = 1
+DRIFT_VARYING = 2
+
 #: Same value as :data:`uvms.model.rotations.PITCH_SINGULARITY_TOL`.
 PITCH_SINGULARITY_TOL = 1e-3
 
@@ -1137,6 +1142,10 @@ def simulate_kernel(  # type: ignore[no-untyped-def]
     act_param,
     prof_code,
     prof_param,
+    drift_code,
+    current,
+    amplitude,
+    period,
     data,
     activated_at,
     saturation,
@@ -1152,6 +1161,13 @@ def simulate_kernel(  # type: ignore[no-untyped-def]
         enforce: Clip joint rates at the position limits.
         act_code, act_param: (T,) activation codes and their parameter (s or m).
         prof_code: (T,) profile codes; ``prof_param`` (T, 2) ``[duration_s, accel_fraction]``.
+        drift_code: :data:`DRIFT_NONE`, :data:`DRIFT_CONSTANT` (``c = current``) or
+            :data:`DRIFT_VARYING` (``c(t) = current + amplitude sin(2 pi t / period)``): the
+            ocean current added to ``p`` after each SE(3) step, ``p += c(t) dt``
+            (:meth:`uvms.simulation.disturbances.Disturbances.current_at`, evaluated at the
+            step's time ``t = k dt``, and :func:`uvms.simulation.integrate.drift`).
+        current, amplitude: (3,) world-frame current and amplitude of its variation, m/s.
+        period: Period of the variation, s.
         data: (steps+1, columns) output log (:func:`uvms.simulation.result.log_columns`).
         activated_at: (T,) output assignment times (NaN if never).
         saturation: (steps+1,) output saturation factors.
@@ -1267,6 +1283,14 @@ def simulate_kernel(  # type: ignore[no-untyped-def]
             se3_step(p, R, zeta, dt, p2, R2)
             p[:] = p2
             R[:, :] = R2
+            if drift_code == DRIFT_CONSTANT:
+                for r in range(3):
+                    p[r] = p[r] + current[r] * dt
+            elif drift_code == DRIFT_VARYING:
+                w = math.sin(2.0 * math.pi * t / period)
+                for r in range(3):
+                    c = current[r] + amplitude[r] * w
+                    p[r] = p[r] + c * dt
             for j in range(n):
                 joints[j] = joints[j] + zeta[6 + j] * dt
     return OK, steps

@@ -8,14 +8,13 @@ every other key is SI (m, rad, s). See ``docs/robot-files.md``.
 from __future__ import annotations
 
 import math
-from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
-from pydantic import Field, Strict, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
-from uvms._config import StrictModel, read_toml, validate
+from uvms._config import Num, StrictModel, bundled_names, read_named_toml, validate
 from uvms.errors import ConfigError, InputError
 from uvms.model.robot import Robot
 from uvms.model.rotations import rotation_from_euler
@@ -23,7 +22,6 @@ from uvms.model.rotations import rotation_from_euler
 __all__ = ["bundled_robots", "load_robot", "robot_from_dict"]
 
 # Numbers are strict: an int or a float, never a string ("67") or a boolean coerced to one.
-Num = Annotated[float, Strict()]
 Row4 = tuple[Num, Num, Num, Num]
 Pair = tuple[Num, Num]
 Triple = tuple[Num, Num, Num]
@@ -200,10 +198,7 @@ def _file_key(s: _RobotSchema, key: str) -> str:
 
 def bundled_robots() -> list[str]:
     """Names of the robot models shipped with uvms."""
-    folder = resources.files("uvms") / "data" / "robots"
-    return sorted(
-        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
-    )
+    return bundled_names("robots")
 
 
 def load_robot(name_or_path: str | Path) -> Robot:
@@ -212,15 +207,5 @@ def load_robot(name_or_path: str | Path) -> Robot:
     Raises:
         ConfigError: If the name is unknown, the file is missing or malformed.
     """
-    text = str(name_or_path)
-    if text in bundled_robots():
-        ref = resources.files("uvms") / "data" / "robots" / f"{text}.toml"
-        with resources.as_file(ref) as p:
-            return robot_from_dict(read_toml(p), path=str(p))
-    p = Path(text)
-    if p.suffix != ".toml" and not p.exists():
-        raise ConfigError(
-            f"unknown robot '{text}': not a bundled model ({', '.join(bundled_robots())}) "
-            "nor a .toml file"
-        )
-    return robot_from_dict(read_toml(p), path=str(p))
+    data, path = read_named_toml("robots", name_or_path)
+    return robot_from_dict(data, path=path)

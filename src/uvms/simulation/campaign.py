@@ -28,18 +28,17 @@ import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
 from pydantic import AfterValidator, Field
 
-from uvms._config import StrictModel, read_toml, validate
+from uvms._config import StrictModel, read_named_toml, validate
 from uvms._io import atomic_output_dir
 from uvms.control.priority import METHODS
 from uvms.errors import ConfigError, InputError, UvmsError
-from uvms.simulation.mission import Mission, bundled_missions, mission_from_dict
+from uvms.simulation.mission import Mission, mission_from_dict
 from uvms.simulation.simulate import simulate
 from uvms.tasks import TASK_TYPES
 
@@ -598,21 +597,6 @@ def _run_chunk(items: list[_Item], method: str | None = None) -> list[_Outcome]:
     return out
 
 
-def _resolve(mission: str | Path) -> tuple[dict[str, Any], str]:
-    text = str(mission)
-    if text in bundled_missions():
-        ref = resources.files("uvms") / "data" / "missions" / f"{text}.toml"
-        with resources.as_file(ref) as p:
-            return read_toml(p), str(p)
-    p = Path(text)
-    if p.suffix != ".toml" and not p.exists():
-        raise ConfigError(
-            f"unknown mission '{text}': not a bundled mission ({', '.join(bundled_missions())}) "
-            "nor a .toml file"
-        )
-    return read_toml(p), str(p)
-
-
 def _check_current_supported(data: dict[str, Any], path: str) -> None:
     probe = copy.deepcopy(data)
     probe.pop("campaign", None)
@@ -777,7 +761,7 @@ def run_campaign(
     if method is not None and method not in METHODS:
         raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     start = time.perf_counter()
-    data, path = _resolve(mission)
+    data, path = read_named_toml("missions", mission)
     spec = campaign_from_dict(data, path)
     nominal_data = copy.deepcopy(data)
     nominal_data.pop("campaign", None)

@@ -27,18 +27,18 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import model_validator
 
-from uvms._config import StrictModel
+from uvms._config import Num, StrictModel
 from uvms._validation import FloatArray, as_vector, frozen
 from uvms.errors import InputError
 
 __all__ = ["Disturbances", "DisturbancesSchema", "disturbances_from_schema"]
 
-Vec3 = tuple[float, float, float]
+Vec3 = tuple[Num, Num, Num]
 
 
 class _VariationSchema(StrictModel):
     amplitude_m_s: Vec3
-    period_s: float
+    period_s: Num
 
     @model_validator(mode="after")
     def _period(self) -> _VariationSchema:
@@ -48,9 +48,9 @@ class _VariationSchema(StrictModel):
 
 
 class _NoiseSchema(StrictModel):
-    position_m: float = 0.0
-    angle_deg: float = 0.0
-    joint_deg: float = 0.0
+    position_m: Num = 0.0
+    angle_deg: Num = 0.0
+    joint_deg: Num = 0.0
 
     @model_validator(mode="after")
     def _non_negative(self) -> _NoiseSchema:
@@ -62,7 +62,7 @@ class _NoiseSchema(StrictModel):
 
 class _StuckSchema(StrictModel):
     joint: int
-    from_s: float = 0.0
+    from_s: Num = 0.0
 
     @model_validator(mode="after")
     def _valid(self) -> _StuckSchema:

@@ -7,14 +7,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
-from uvms._config import StrictModel, read_toml, validate
+from uvms._config import Num, StrictModel, bundled_names, read_named_toml, validate
 from uvms._validation import FloatArray, as_vector, frozen
 from uvms.control.damping import DampingRule, resolve_damping
 from uvms.control.priority import METHODS
@@ -32,29 +31,29 @@ from uvms.tasks import TASK_TYPES, Task
 
 __all__ = ["Mission", "TaskSpec", "bundled_missions", "load_mission", "mission_from_dict"]
 
-Vec3 = tuple[float, float, float]
+Vec3 = tuple[Num, Num, Num]
 
 
 class _ProfileSchema(StrictModel):
     shape: Literal["step", "quintic", "trapezoidal"] = "step"
-    duration_s: float = 0.0
-    accel_fraction: float = 0.25
+    duration_s: Num = 0.0
+    accel_fraction: Num = 0.25
 
 
 class _ActivationSchema(StrictModel):
     when: Literal["start", "after", "near"] = "start"
-    after_s: float = 0.0
-    within_m: float = 0.0
+    after_s: Num = 0.0
+    within_m: Num = 0.0
 
 
 class _TaskSchema(StrictModel):
     type: str
     name: str | None = None
     target: Literal["object", "face_object"] | None = None
-    target_m: list[float] | None = None
-    target_deg: list[float] | None = None
-    k1: float = 1.0
-    k2: float = 1.0
+    target_m: list[Num] | None = None
+    target_deg: list[Num] | None = None
+    k1: Num = 1.0
+    k2: Num = 1.0
     profile: _ProfileSchema = _ProfileSchema()
     activation: _ActivationSchema = _ActivationSchema()
 
@@ -70,7 +69,7 @@ class _TaskSchema(StrictModel):
 class _InitialSchema(StrictModel):
     position_m: Vec3 = (0.0, 0.0, 0.0)
     rpy_deg: Vec3 = (0.0, 0.0, 0.0)
-    joints_deg: list[float] | None = None
+    joints_deg: list[Num] | None = None
 
 
 class _ObjectSchema(StrictModel):
@@ -81,24 +80,24 @@ class _ObjectSchema(StrictModel):
 
 class _DampingSchema(StrictModel):
     rule: Literal["none", "dls", "constant", "bell", "nakamura", "chiaverini"] = "bell"
-    epsilon: float | None = None
-    lambda_max: float | None = None
-    lam: float | None = None
-    w0: float | None = None
-    lambda0: float | None = None
-    rtol: float | None = None
+    epsilon: Num | None = None
+    lambda_max: Num | None = None
+    lam: Num | None = None
+    w0: Num | None = None
+    lambda0: Num | None = None
+    rtol: Num | None = None
 
 
 class _ControlSchema(StrictModel):
     method: str = "paper"
     damping: _DampingSchema | str = "bell"
-    weights: list[float] | None = Field(default=None, description="diagonal of W, one per DOF")
+    weights: list[Num] | None = Field(default=None, description="diagonal of W, one per DOF")
 
 
 class _LimitsSchema(StrictModel):
     linear_velocity_m_s: Vec3 | None = None
     angular_velocity_deg_s: Vec3 | None = None
-    joint_velocity_deg_s: list[float] | None = None
+    joint_velocity_deg_s: list[Num] | None = None
     enforce_joint_limits: bool = True
 
 
@@ -106,14 +105,14 @@ class _MissionSchema(StrictModel):
     name: str
     description: str = ""
     robot: str = "robcutt2"
-    dt_s: float
-    duration_s: float
+    dt_s: Num
+    duration_s: Num
     initial: _InitialSchema = _InitialSchema()
     object: _ObjectSchema
     control: _ControlSchema = _ControlSchema()
     limits: _LimitsSchema = _LimitsSchema()
     tasks: list[_TaskSchema]
-    success_tolerance_m: float = 0.01
+    success_tolerance_m: Num = 0.01
     # Optional current, sensor noise and faults (uvms.simulation.disturbances).
     disturbances: DisturbancesSchema | None = None
     # Ranges for `uvms campaign`, validated by uvms.simulation.campaign.
@@ -381,10 +380,7 @@ def mission_from_dict(data: dict[str, Any], path: str | None = None) -> Mission:
 
 def bundled_missions() -> list[str]:
     """Names of the missions shipped with uvms."""
-    folder = resources.files("uvms") / "data" / "missions"
-    return sorted(
-        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
-    )
+    return bundled_names("missions")
 
 
 def load_mission(name_or_path: str | Path) -> Mission:
@@ -393,15 +389,5 @@ def load_mission(name_or_path: str | Path) -> Mission:
     Raises:
         ConfigError: If the name is unknown or the file is missing or malformed.
     """
-    text = str(name_or_path)
-    if text in bundled_missions():
-        ref = resources.files("uvms") / "data" / "missions" / f"{text}.toml"
-        with resources.as_file(ref) as p:
-            return mission_from_dict(read_toml(p), path=str(p))
-    p = Path(text)
-    if p.suffix != ".toml" and not p.exists():
-        raise ConfigError(
-            f"unknown mission '{text}': not a bundled mission ({', '.join(bundled_missions())}) "
-            "nor a .toml file"
-        )
-    return mission_from_dict(read_toml(p), path=str(p))
+    data, path = read_named_toml("missions", name_or_path)
+    return mission_from_dict(data, path=path)
