@@ -25,7 +25,7 @@ typecheck: $(STAMP)
 	$(BIN)/mypy
 
 pytest: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2 --durations=15
 
 test: lint typecheck pytest
 
