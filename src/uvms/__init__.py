@@ -27,7 +27,9 @@ from uvms.simulation import (
     bundled_missions,
     load_mission,
     mission_from_dict,
+    run_campaign,
     simulate,
+    simulate_to_csv,
 )
 
 __version__ = "0.1.0"
@@ -59,7 +61,9 @@ __all__ = [
     "null_space_projector",
     "pinv",
     "priority_diagnostics",
+    "run_campaign",
     "simulate",
+    "simulate_to_csv",
     "task_priority",
     "task_priority_contributions",
     "tasks",

@@ -86,3 +86,18 @@ def test_compare_writes_table_csv_and_figure_for_every_method(tmp_path: Path) ->
     table = (out / "compare.md").read_text()
     for method in ("paper", "augmented", "classical"):
         assert f"| {method} |" in table
+
+
+def test_run_stream_writes_the_same_log_as_an_in_memory_run(tmp_path: Path) -> None:
+    mission = _short_mission(tmp_path)
+    streamed, memory = tmp_path / "streamed", tmp_path / "memory"
+    for out, extra in ((streamed, ["--stream"]), (memory, ["--no-figures"])):
+        proc = _uvms("run", str(mission), "--out", str(out), "--no-progress", *extra)
+        assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in streamed.iterdir()) == ["log.csv", "summary.json"]
+    assert (streamed / "log.csv").read_bytes() == (memory / "log.csv").read_bytes()
+    a = json.loads((streamed / "summary.json").read_text())
+    b = json.loads((memory / "summary.json").read_text())
+    a.pop("wall_time_s")
+    b.pop("wall_time_s")
+    assert a == b

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import click
 from tqdm import tqdm
 
+from uvms._io import atomic_output_dir
 from uvms.control.priority import METHODS
 from uvms.simulation.mission import load_mission
-from uvms.simulation.simulate import simulate
+from uvms.simulation.simulate import simulate, simulate_to_csv
 
 DEFAULT_MISSION = "paper-grasp"
 
@@ -49,6 +51,12 @@ def format_summary(summary: dict[str, object]) -> str:
 @click.option(
     "--replay", is_flag=True, default=False, help="Also write replay.gif (3-D animation)."
 )
+@click.option(
+    "--stream",
+    is_flag=True,
+    default=False,
+    help="Stream log.csv to disk as it runs (bounded memory, for long missions; no figures).",
+)
 def run(
     mission: str,
     out: Path | None,
@@ -56,6 +64,7 @@ def run(
     figures: bool,
     progress: bool,
     replay: bool,
+    stream: bool,
 ) -> None:
     """Run MISSION (a bundled name such as paper-grasp, or a .toml file).
 
@@ -71,11 +80,23 @@ def run(
     def tick(step: int, _total: int) -> None:
         bar.update(step - bar.n)
 
+    target = out if out is not None else Path("runs") / m.name
+    if stream:
+        with atomic_output_dir(target) as tmp:
+            try:
+                streamed = simulate_to_csv(m, tmp / "log.csv", method=method, progress=tick)
+            finally:
+                bar.close()
+            (tmp / "summary.json").write_text(json.dumps(streamed.summary, indent=2) + "\n")
+        click.echo(f"mission {m.name} ({streamed.summary['method']}): {m.steps} steps, streamed")
+        click.echo(format_summary(streamed.summary))
+        click.echo(f"outputs: {target}/")
+        return
     try:
         result = simulate(m, method=method, progress=tick)
     finally:
         bar.close()
-    folder = result.save(out if out is not None else Path("runs") / m.name, figures=figures)
+    folder = result.save(target, figures=figures)
     if replay:
         from uvms.viz.replay import save_replay
 

@@ -1,6 +1,7 @@
 """Missions and their closed-loop kinematic simulation (paper section IV)."""
 
 from uvms.simulation.activation import Activation
+from uvms.simulation.campaign import CampaignResult, run_campaign
 from uvms.simulation.mission import (
     Mission,
     TaskSpec,
@@ -10,11 +11,12 @@ from uvms.simulation.mission import (
 )
 from uvms.simulation.profiles import PROFILE_SHAPES, Profile
 from uvms.simulation.result import Log, Result, log_columns
-from uvms.simulation.simulate import simulate
+from uvms.simulation.simulate import simulate, simulate_to_csv
 
 __all__ = [
     "PROFILE_SHAPES",
     "Activation",
+    "CampaignResult",
     "Log",
     "Mission",
     "Profile",
@@ -24,5 +26,7 @@ __all__ = [
     "load_mission",
     "log_columns",
     "mission_from_dict",
+    "run_campaign",
     "simulate",
+    "simulate_to_csv",
 ]
