@@ -47,7 +47,11 @@ def format_summary(summary: dict[str, object]) -> str:
     help="Override the mission file's priority method.",
 )
 @click.option("--figures/--no-figures", default=True, help="Write the paper's figures.")
-@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
+@click.option(
+    "--progress/--no-progress",
+    default=None,
+    help="Show a progress bar (default: only when stderr is a terminal).",
+)
 @click.option(
     "--replay", is_flag=True, default=False, help="Also write replay.gif (3-D animation)."
 )
@@ -62,7 +66,7 @@ def run(
     out: Path | None,
     method: str | None,
     figures: bool,
-    progress: bool,
+    progress: bool | None,
     replay: bool,
     stream: bool,
 ) -> None:
@@ -72,9 +76,13 @@ def run(
     atomically, into the output folder.
     """
     m = load_mission(mission)
-    # disable=None: a bar on a terminal, none when stderr is a file or a pipe.
+    # tqdm's disable=None: a bar on a terminal, none when stderr is a file or a pipe.
     bar = tqdm(
-        total=m.steps, unit="step", desc=m.name, disable=None if progress else True, leave=False
+        total=m.steps,
+        unit="step",
+        desc=m.name,
+        disable=None if progress is None else not progress,
+        leave=False,
     )
 
     def tick(step: int, _total: int) -> None:
