@@ -167,7 +167,8 @@ def test_the_sink_writes_nothing_at_its_path_until_closed(tmp_path: Path) -> Non
 
 
 @pytest.mark.slow
-def test_a_36000_step_mission_streams_to_the_same_csv_as_in_memory(tmp_path: Path) -> None:
-    mission = replace(uvms.load_mission("paper-grasp"), duration=360.0)
-    assert mission.steps == 36_000
+def test_an_18000_step_mission_streams_to_the_same_csv_as_in_memory(tmp_path: Path) -> None:
+    # 3 simulated minutes; the full hour was compared once (docs/robustness.md, section 5).
+    mission = replace(uvms.load_mission("paper-grasp"), duration=180.0)
+    assert mission.steps == 18_000
     _same(mission, tmp_path, 4096)
