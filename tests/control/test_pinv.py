@@ -193,3 +193,34 @@ def test_pinv_rejects_unknown_damping_name():
 def test_null_space_projector_rejects_bad_rtol():
     with pytest.raises(ControlError, match=r"rtol: expected a number in \(0, 1\), got -1"):
         null_space_projector(np.ones((2, 3)), rtol=-1)
+
+
+def test_diagonal_weights_factor_to_the_same_numbers_as_a_triangular_solve() -> None:
+    import scipy.linalg
+
+    from uvms.control.pinv import make_metric
+
+    w = np.array([1.0, 1.0, 1.0, 10.0, 10.0, 1.0, 2.5, 0.3, 7.0, 1.0])
+    metric = make_metric(np.diag(w), 10)
+    C = np.linalg.cholesky(np.diag(w))
+    expected = scipy.linalg.solve_triangular(C, np.eye(10), lower=True).T
+    assert metric.cinv_t is not None
+    np.testing.assert_array_equal(metric.cinv_t, expected)
+
+
+def test_a_precomputed_metric_gives_the_same_velocity_as_the_weights() -> None:
+    from uvms.control.pinv import make_metric
+    from uvms.control.priority import task_priority
+
+    rng = np.random.default_rng(5)
+    A = rng.normal(size=(6, 6))
+    W = A @ A.T + 6 * np.eye(6)
+    stack = [
+        (rng.normal(size=(2, 6)), rng.normal(size=2)),
+        (rng.normal(size=(3, 6)), rng.normal(size=3)),
+    ]
+    for method in ("paper", "augmented", "classical"):
+        np.testing.assert_array_equal(
+            task_priority(stack, method, weights=make_metric(W, 6)),
+            task_priority(stack, method, weights=W),
+        )

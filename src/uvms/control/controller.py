@@ -53,7 +53,7 @@ class Controller:
         self.tasks = tuple(tasks)
         self.method = method
         self.damping = resolve_damping(damping)
-        make_metric(weights, robot.dof)  # validates W once
+        self._metric = make_metric(weights, robot.dof)  # W checked and factored once
         self.weights = None if weights is None else np.array(weights, dtype=float)
 
     def stack(
@@ -91,7 +91,7 @@ class Controller:
             self.stack(state, references, active),
             method=self.method,
             damping=self.damping,
-            weights=self.weights,
+            weights=self._metric,
             n=self.robot.dof,
         )
 

@@ -92,7 +92,12 @@ def make_metric(weights: ArrayLike | None, n: int) -> Metric:
             f"weights: expected a positive definite matrix (Cholesky failed), "
             f"smallest eigenvalue {eig:.3g}"
         ) from exc
-    cinv = scipy.linalg.solve_triangular(C, np.eye(n), lower=True)
+    if np.count_nonzero(W - np.diag(np.diag(W))) == 0:
+        # Diagonal W (the usual case): C^-1 is the diagonal of 1 / c_ii, the same numbers a
+        # triangular solve gives, without its cost.
+        cinv = np.diag(1.0 / np.diag(C))
+    else:
+        cinv = scipy.linalg.solve_triangular(C, np.eye(n), lower=True)
     return Metric(n, np.ascontiguousarray(cinv.T), np.ascontiguousarray(C.T))
 
 

@@ -79,7 +79,7 @@ def _prepare(
     stack: Stack,
     method: str,
     damping: DampingRule | str | None,
-    weights: ArrayLike | None,
+    weights: ArrayLike | Metric | None,
     rtol: float,
     n: int | None,
 ) -> _Problem:
@@ -112,7 +112,12 @@ def _prepare(
         velocities.append(v)
     if n is None:
         raise ControlError("stack: empty task stack; pass n= to get a zero velocity of length n")
-    metric = make_metric(weights, n)
+    if isinstance(weights, Metric):
+        if weights.n != n:
+            raise ControlError(f"weights: a metric of dimension {weights.n}, expected {n}")
+        metric = weights
+    else:
+        metric = make_metric(weights, n)
     tilde = [metric.to_tilde_jacobian(J) for J in jacobians]
     return _Problem(jacobians, tilde, velocities, metric, rule, method, rtol)
 
@@ -167,7 +172,7 @@ def task_priority(
     stack: Stack,
     method: str = "paper",
     damping: DampingRule | str | None = None,
-    weights: ArrayLike | None = None,
+    weights: ArrayLike | Metric | None = None,
     *,
     rtol: float = DEFAULT_RTOL,
     n: int | None = None,
@@ -180,7 +185,8 @@ def task_priority(
         method: One of :data:`METHODS` (module docstring; ``docs/control.md``).
         damping: Damping rule (or its name) of every robust inverse; ``None`` =
             ``BellDamping()``.
-        weights: ``W`` (n, n) SPD weighting of the system velocity, ``None`` = identity.
+        weights: ``W`` (n, n) SPD weighting of the system velocity, ``None`` = identity, or
+            its factors from :func:`uvms.control.pinv.make_metric` (checked once, reused).
         rtol: Rank tolerance of the exact projectors (``"augmented"``, ``"classical"``).
         n: Dimension of ``zeta``; required only for an empty stack (which returns zeros),
             otherwise checked against the Jacobians' columns.
@@ -200,7 +206,7 @@ def task_priority_contributions(
     stack: Stack,
     method: str = "paper",
     damping: DampingRule | str | None = None,
-    weights: ArrayLike | None = None,
+    weights: ArrayLike | Metric | None = None,
     *,
     rtol: float = DEFAULT_RTOL,
     n: int | None = None,
