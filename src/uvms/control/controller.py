@@ -22,6 +22,15 @@ __all__ = ["Controller", "Reference"]
 Reference = tuple[ArrayLike, ArrayLike]
 
 
+def check_method_and_tasks(method: str, tasks: Sequence[Task]) -> None:
+    """Raise :class:`ControlError` for an unknown method or duplicate task names."""
+    if method not in METHODS:
+        raise ControlError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+    names = [t.name for t in tasks]
+    if len(set(names)) != len(names):
+        raise ControlError(f"tasks: names must be distinct, got {names}")
+
+
 class Controller:
     """Maps a configuration (and the task references) to the system velocity zeta.
 
@@ -44,11 +53,7 @@ class Controller:
         damping: DampingRule | str | None = None,
         weights: ArrayLike | None = None,
     ) -> None:
-        if method not in METHODS:
-            raise ControlError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
-        names = [t.name for t in tasks]
-        if len(set(names)) != len(names):
-            raise ControlError(f"tasks: names must be distinct, got {names}")
+        check_method_and_tasks(method, tasks)
         self.robot = robot
         self.tasks = tuple(tasks)
         self.method = method

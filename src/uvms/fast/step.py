@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from uvms._validation import FloatArray, as_matrix
+from uvms.control.controller import check_method_and_tasks
 from uvms.control.damping import (
     DEFAULT_RTOL,
     BellDamping,
@@ -28,7 +29,6 @@ from uvms.control.damping import (
     resolve_damping,
 )
 from uvms.control.pinv import check_rtol, make_metric
-from uvms.control.priority import METHODS
 from uvms.errors import ControlError, InputError, SingularityError
 from uvms.fast import kernels as kn
 from uvms.model.robot import Robot
@@ -158,11 +158,7 @@ class FastController:
         *,
         rtol: float = DEFAULT_RTOL,
     ) -> None:
-        if method not in METHODS:
-            raise ControlError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
-        names = [t.name for t in tasks]
-        if len(set(names)) != len(names):
-            raise ControlError(f"tasks: names must be distinct, got {names}")
+        check_method_and_tasks(method, tasks)
         self.robot = robot
         self.tasks = tuple(tasks)
         self.method = method

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from uvms._io import OutputError
 from uvms._validation import FloatArray
 from uvms.model.rotations import wrap_angle
-from uvms.simulation.summary import YAW_TOLERANCE_DEG
+from uvms.simulation.summary import YAW_TOLERANCE_DEG, failure_reason
 from uvms.tasks import Heading, JointConfiguration
 
 if TYPE_CHECKING:
@@ -159,14 +159,9 @@ class StreamingSummary:
             spec.task.name: at for spec, at in zip(m.tasks, activated_at, strict=True)
         }
         out["max_zeta_norm"] = self._max_zeta
-        reason = None
-        if not self._finite:
-            reason = "non-finite state or velocity"
-        elif pos_settle is None:
-            reason = (
-                f"grasper did not stay within {m.success_tolerance_m} m of the object "
-                f"(final distance {self._last_dist:.4f} m, closest {self._min_dist:.4f} m)"
-            )
+        reason = failure_reason(
+            self._finite, pos_settle, m.success_tolerance_m, self._last_dist, self._min_dist
+        )
         out["success"] = reason is None
         out["failure_reason"] = reason
         out["wall_time_s"] = float(wall_time_s) if math.isfinite(wall_time_s) else None

@@ -16,7 +16,7 @@ if TYPE_CHECKING:
     from uvms.simulation.mission import Mission
     from uvms.simulation.result import Log
 
-__all__ = ["settle_time", "summarize"]
+__all__ = ["failure_reason", "settle_time", "summarize"]
 
 YAW_TOLERANCE_DEG = 1.0
 
@@ -27,6 +27,24 @@ def settle_time(t: FloatArray, ok: NDArray[np.bool_]) -> float | None:
         return None
     bad = np.flatnonzero(~ok)
     return float(t[0]) if bad.size == 0 else float(t[bad[-1] + 1])
+
+
+def failure_reason(
+    finite: bool,
+    position_settle_time_s: float | None,
+    tolerance_m: float,
+    final_distance_m: float,
+    closest_distance_m: float,
+) -> str | None:
+    """Why a mission failed, or ``None`` if it succeeded (finite, and the grasper settled)."""
+    if not finite:
+        return "non-finite state or velocity"
+    if position_settle_time_s is None:
+        return (
+            f"grasper did not stay within {tolerance_m} m of the object "
+            f"(final distance {final_distance_m:.4f} m, closest {closest_distance_m:.4f} m)"
+        )
+    return None
 
 
 def summarize(
@@ -79,14 +97,9 @@ def summarize(
     norms = np.linalg.norm(zeta, axis=1)
     summary["max_zeta_norm"] = float(np.max(norms))
     finite = bool(np.all(np.isfinite(log.data)))
-    reason = None
-    if not finite:
-        reason = "non-finite state or velocity"
-    elif pos_settle is None:
-        reason = (
-            f"grasper did not stay within {mission.success_tolerance_m} m of the object "
-            f"(final distance {dist[-1]:.4f} m, closest {np.min(dist):.4f} m)"
-        )
+    reason = failure_reason(
+        finite, pos_settle, mission.success_tolerance_m, float(dist[-1]), float(np.min(dist))
+    )
     summary["success"] = reason is None
     summary["failure_reason"] = reason
     summary["wall_time_s"] = float(wall_time_s) if math.isfinite(wall_time_s) else None
