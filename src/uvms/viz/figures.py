@@ -328,7 +328,11 @@ def setup_scene_axes(ax: Any, lower: FloatArray, upper: FloatArray, zoom: float 
     ax.set_xlim(lower[0], upper[0])
     ax.set_ylim(lower[1], upper[1])
     ax.set_zlim(lower[2], upper[2])
+    # NED is right-handed; matplotlib draws a right-handed triad with z up. Inverting z alone
+    # would show a mirror image, so y is inverted too: (x, y, z) -> (x, -y, -z) is a rotation
+    # by 180 deg about x, and the scene is the true world seen from another side.
     ax.invert_zaxis()
+    ax.invert_yaxis()
     ax.set_box_aspect(tuple(upper - lower), zoom=zoom)
     ax.set_xlabel("x (m, north)", labelpad=4)
     ax.set_ylabel("y (m, east)", labelpad=4)
