@@ -786,13 +786,21 @@ def priority_solve(  # type: ignore[no-untyped-def]
             m = b - a
             slo, shi = min(hlo, lo), max(hhi, hi)  # support of Jhat = J~_i Q
             # Jhat = J~_i Q ; residual = v_i - J~_i rho
+            # Q = I outside the block hlo..hhi: outside it J~_i Q is J~_i, and inside it only
+            # the rows hlo..hhi of Q are non-zero (the terms skipped are exact zeros).
+            jlo, jhi = max(lo, hlo), min(hi, hhi)
             for r in range(m):
                 acc2 = 0.0
                 for c in range(slo, shi):
-                    acc = 0.0
-                    for j in range(lo, hi):
-                        acc += Jt[a + r, j] * Q[j, c]
-                    B[r, c] = acc
+                    if hlo <= c < hhi:
+                        acc = 0.0
+                        for j in range(jlo, jhi):
+                            acc += Jt[a + r, j] * Q[j, c]
+                        B[r, c] = acc
+                    elif lo <= c < hi:
+                        B[r, c] = Jt[a + r, c]
+                    else:
+                        B[r, c] = 0.0
                 for c in range(lo, hi):
                     acc2 += Jt[a + r, c] * rho[c]
                 res[r] = v[a + r] - acc2
@@ -804,8 +812,8 @@ def priority_solve(  # type: ignore[no-untyped-def]
             _add_from_tilde(fp, o_cinv, diag_w, inc, zeta)
             if i < last:
                 rk = _rank(s, k, rtol)
-                # Q = Q - (Q @ V_r) @ V_r^T
-                for r in range(n):
+                # Q = Q - (Q @ V_r) @ V_r^T (rows outside slo..shi: Q V_r = 0, unchanged)
+                for r in range(slo, shi):
                     for j in range(rk):
                         acc = 0.0
                         for c in range(slo, shi):
