@@ -382,6 +382,23 @@ def draw_robot(
     return box, nose_line, arm
 
 
+def draw_object(ax: Any, position: FloatArray, size: float, label: str) -> None:
+    """Mark the object (a star) at ``position`` (world frame, m) on a 3-D axes."""
+    ax.scatter(
+        [position[0]],
+        [position[1]],
+        [position[2]],
+        marker="*",
+        s=size,
+        color=OBJECT_COLOR,
+        edgecolor="black",
+        linewidths=0.6,
+        depthshade=False,
+        zorder=10,
+        label=label,
+    )
+
+
 def _q_at(result: Result, index: int) -> FloatArray:
     robot = result.mission.robot
     cols = ["x", "y", "z", "roll", "pitch", "yaw"]
@@ -425,19 +442,7 @@ def figure_path(result: Result) -> Figure:
         label=f"vehicle + arm at end (t = {float(log['t'][-1]):.1f} s)",
     )
     obj = result.mission.object_position
-    ax.scatter(
-        [obj[0]],
-        [obj[1]],
-        [obj[2]],
-        marker="*",
-        s=220,
-        color=OBJECT_COLOR,
-        edgecolor="black",
-        linewidths=0.6,
-        depthshade=False,
-        zorder=10,
-        label=f"object ({obj[0]:g}, {obj[1]:g}, {obj[2]:g}) m",
-    )
+    draw_object(ax, obj, 220, f"object ({obj[0]:g}, {obj[1]:g}, {obj[2]:g}) m")
     # Drop lines to the "floor" of the plot make the depth of the two ends readable.
     floor = upper[2]
     for p, c in ((veh[0], "#7f8c8d"), (veh[-1], VEHICLE_COLOR), (obj, OBJECT_COLOR)):

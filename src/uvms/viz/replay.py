@@ -24,10 +24,10 @@ from uvms.errors import InputError
 from uvms.viz.figures import (
     DPI,
     GRASPER_COLOR,
-    OBJECT_COLOR,
     VEHICLE_COLOR,
     atomic_path,
     box_faces,
+    draw_object,
     draw_robot,
     new_figure,
     nose_segment,
@@ -94,19 +94,7 @@ def _build_scene(
     ax: Any = fig.add_subplot(projection="3d")
     lower, upper = scene_limits(result)
     setup_scene_axes(ax, lower, upper, zoom=zoom)
-    obj = result.mission.object_position
-    ax.scatter(
-        [obj[0]],
-        [obj[1]],
-        [obj[2]],
-        marker="*",
-        s=180,
-        color=OBJECT_COLOR,
-        edgecolor="black",
-        linewidths=0.6,
-        depthshade=False,
-        label="object",
-    )
+    draw_object(ax, result.mission.object_position, 180, "object")
     gr = log[["grasper_x", "grasper_y", "grasper_z"]]
     # The whole grasper path, faint, so the viewer sees where the run goes.
     ax.plot(gr[:, 0], gr[:, 1], gr[:, 2], color=GRASPER_COLOR, linewidth=0.8, alpha=0.18)
