@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint typecheck pytest browser bench clean
+.PHONY: run test lint typecheck pytest browser bench bench-quick clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -47,9 +47,21 @@ pytest: $(STAMP) browser
 
 test: lint typecheck pytest
 
+# Every benchmark writes benchmarks/results/<script>.json; tables.py renders them into
+# docs/benchmarks.md, readme_tables.py the README's and docs/campaigns.md's tables
+# (benchmarks/README.md). BENCH_FLAGS=--quick: fewer repeats.
+BENCH_SCRIPTS := bench_step bench_icat bench_dynamics bench_ab
+BENCH_FLAGS ?=
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e ".[dev,bench]"
-	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BIN)/python benchmarks/bench_step.py
+	for b in $(BENCH_SCRIPTS); do \
+	  env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BIN)/python benchmarks/$$b.py $(BENCH_FLAGS) || exit 1; \
+	done
+	$(BIN)/python benchmarks/tables.py
+	MPLBACKEND=Agg $(BIN)/python tools/readme_tables.py --write
+
+bench-quick:
+	$(MAKE) bench BENCH_FLAGS=--quick
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .mypy_cache .ruff_cache

@@ -50,8 +50,29 @@ UVMS_MJCF = """
 ARM_JOINTS = np.radians([10.0, 30.0, -40.0, 5.0])
 
 
-def mink_step() -> tuple[Callable[[], Any], Callable[[], Any], str]:
+def limited_mjcf(joint_limits: np.ndarray) -> str:
+    """:data:`UVMS_MJCF` with each hinge limited to its row of ``joint_limits`` (4, 2), rad
+    (written in degrees, MJCF's default angle unit)."""
+    text = UVMS_MJCF
+    for name, (lo, hi) in zip(("waist", "shoulder", "elbow", "wrist"), joint_limits, strict=True):
+        text = text.replace(
+            f'<joint name="{name}" type="hinge"',
+            f'<joint name="{name}" type="hinge" limited="true" '
+            f'range="{float(np.degrees(lo))!r} {float(np.degrees(hi))!r}"',  # MJCF: degrees
+        )
+    return text
+
+
+def mink_step(
+    joint_limits: np.ndarray | None = None, joint_rate_limits: np.ndarray | None = None
+) -> tuple[Callable[[], Any], Callable[[], Any], str]:
     """Build the mink problem.
+
+    Args:
+        joint_limits: (4, 2) hinge ranges, rad: adds ``mink.ConfigurationLimit`` (the joint
+            positions stay in range after the step).
+        joint_rate_limits: (4,) hinge rate limits, rad/s: adds ``mink.VelocityLimit`` (mink
+            has no velocity limit for the free joint: the vehicle's rates are free).
 
     Returns:
         ``(solve, update_and_solve, note)``: one ``mink.solve_ik`` call (kinematics already
@@ -60,7 +81,8 @@ def mink_step() -> tuple[Callable[[], Any], Callable[[], Any], str]:
     import mink
     import mujoco
 
-    model = mujoco.MjModel.from_xml_string(UVMS_MJCF)
+    xml = UVMS_MJCF if joint_limits is None else limited_mjcf(np.asarray(joint_limits))
+    model = mujoco.MjModel.from_xml_string(xml)
     configuration = mink.Configuration(model)
     q = np.zeros(model.nq)
     q[:3] = [0.1, 0.2, 0.3]
@@ -75,13 +97,22 @@ def mink_step() -> tuple[Callable[[], Any], Callable[[], Any], str]:
     posture.set_target(np.concatenate([q[:7], np.radians([0.0, 45.0, -60.0, 0.0])]))
     tasks = [ee, base, posture]
     dt = 0.01
+    limits: list[Any] = []
+    if joint_limits is not None:
+        limits.append(mink.ConfigurationLimit(model))
+    if joint_rate_limits is not None:
+        names = ("waist", "shoulder", "elbow", "wrist")
+        limits.append(
+            mink.VelocityLimit(model, dict(zip(names, map(float, joint_rate_limits), strict=True)))
+        )
+    lim = limits or None
 
     def solve() -> Any:
-        return mink.solve_ik(configuration, tasks, dt, solver="daqp", damping=1e-3)
+        return mink.solve_ik(configuration, tasks, dt, solver="daqp", damping=1e-3, limits=lim)
 
     def update_and_solve() -> Any:
         configuration.update(q)
-        return mink.solve_ik(configuration, tasks, dt, solver="daqp", damping=1e-3)
+        return mink.solve_ik(configuration, tasks, dt, solver="daqp", damping=1e-3, limits=lim)
 
     return (
         solve,

@@ -4,7 +4,10 @@ The BlueROV2 Heavy with the Alpha 5 (tests/data/bluerov2_dynamics.toml, the test
 the low-level controller on, a current, a command that saturates the thrusters at first.
 Everything is measured in one run, side by side; times are medians over many runs (with the
 min and the interquartile range), ratios are against the NumPy reference measured in the
-same run. The target of issue 13 is 100 ms for the 25,000 inner steps, compiled.
+same run. The target of issue 13 is 100 ms for the 25,000 inner steps, compiled. The
+dynamics are not wired into missions yet (no ``[dynamics]`` run in ``uvms.simulate``): this
+times the compiled model's ``advance`` directly, as the mission loop would call it (2,500
+control steps of 10 inner steps), and the kernel alone.
 
 Run::
 
@@ -15,13 +18,14 @@ Run::
 controller against the kinematic command as its bandwidth grows (docs/dynamics.md), the
 scenario of ``tests/dynamics/test_integrate.py::tracking_errors`` run for 8 s with the
 compiled twin.
+
+Writes benchmarks/results/bench_dynamics.json (rendered into docs/benchmarks.md).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import platform
 import subprocess
 import sys
 import tempfile
@@ -30,8 +34,11 @@ from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
-import numba
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import column, machine, machine_lines, table, write_results
 
 from uvms._config import read_toml, validate
 from uvms.backends.numba.dynamics import NumbaDynamics
@@ -75,22 +82,6 @@ def build(with_arm: bool = True) -> DynamicsModel:
     axes = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]])
     chain = Chain(fixed=fixed, axes=axes, offsets=np.zeros(4))
     return DynamicsModel(params, gains, chain=chain, mount=_T((0.25, 0.0, 0.15), roty(np.pi / 2)))
-
-
-def machine() -> list[str]:
-    """Lines describing the machine."""
-    cpu = "?"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return [
-        f"cpu: {cpu}; nproc: {os.cpu_count()}; load average: {os.getloadavg()}",
-        f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}",
-    ]
 
 
 def measure(fn: Callable[[], object], repeats: int) -> np.ndarray:
@@ -188,6 +179,10 @@ def main() -> None:
         consistency()
         return
     repeats = 7 if args.quick else 31
+    info = machine()
+    print("bench_dynamics: 25 s at 1 kHz of the BlueROV2 Heavy + Alpha 5")
+    for line in machine_lines(info):
+        print("  " + line)
 
     model = build()
     twin = NumbaDynamics(model)
@@ -241,24 +236,43 @@ def main() -> None:
         rows.append((name, t))
     ref_median = float(np.median(rows[-1][1]))
 
-    print("# bench_dynamics: 25 s at 1 kHz of the BlueROV2 Heavy + Alpha 5\n")
-    for line in machine():
-        print(f"- {line}")
-    print(f"- repeats: {repeats} (medians; the reference: 250 control steps, times x10)\n")
-    print("| case | median ms | min ms | IQR ms | x faster than reference |")
-    print("|---|---|---|---|---|")
+    out_rows = []
     for name, t in rows:
         q1, q3 = np.percentile(t, [25, 75])
-        print(
-            f"| {name} | {1e3 * np.median(t):.1f} | {1e3 * t.min():.1f} | "
-            f"{1e3 * (q3 - q1):.1f} | {ref_median / np.median(t):.0f} |"
+        out_rows.append(
+            {
+                "case": name,
+                "median": 1e3 * float(np.median(t)),
+                "min": 1e3 * float(t.min()),
+                "iqr": 1e3 * float(q3 - q1),
+                "speedup": ref_median / float(np.median(t)),
+            }
         )
-    kernel_median = 1e3 * float(np.median(rows[0][1]))
-    verdict = "meets" if kernel_median <= TARGET_MS else "MISSES"
-    print(f"\nTarget: 25,000 inner steps in at most {TARGET_MS:.0f} ms compiled: {verdict} it")
-    print(f"({kernel_median:.1f} ms median, {kernel_median / INNER * 1e3:.2f} us per RK4 step).")
+        print(f"  {name}: median {out_rows[-1]['median']:.1f} ms")
+    kernel_median = out_rows[0]["median"]
+    notes = [
+        f"repeats: {repeats} (the reference: 250 control steps, times x10)",
+        f"target: 25,000 inner steps in at most {TARGET_MS:.0f} ms compiled: "
+        + ("met" if kernel_median <= TARGET_MS else "NOT met")
+        + f" ({kernel_median:.1f} ms median, {kernel_median / INNER * 1e3:.2f} us per RK4 step)",
+    ]
     if args.cold:
-        print(f"\nCold first call (empty numba cache, fresh interpreter): {cold_start():.1f} s")
+        notes.append(
+            f"cold first call (empty numba cache, fresh interpreter): {cold_start():.1f} s"
+        )
+    tables = {
+        "dynamics": table(
+            [
+                column("case", "25 s at 1 kHz (25,000 inner steps)"),
+                column("median", "median ms", ".1f"),
+                column("min", "min ms", ".1f"),
+                column("iqr", "IQR ms", ".1f"),
+                column("speedup", "x faster than reference", ".0f"),
+            ],
+            out_rows,
+        )
+    }
+    write_results("bench_dynamics", sys.argv[1:], info, tables, notes, args.quick)
 
 
 if __name__ == "__main__":

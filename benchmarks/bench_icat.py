@@ -12,24 +12,45 @@ for a core on a shared machine). Run::
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/bench_icat.py
 
 Options: ``--quick`` (fewer repeats).
+
+Second part, the speed targets of issue 11 (table ``vs_mink``): the whole control step with
+inequality tasks, the joint limits as the highest-priority task and the velocity limits kept
+(``saturate=True``), on the paper mission's tasks (10 DOF), against ``mink.solve_ik`` with its
+``ConfigurationLimit`` and ``VelocityLimit`` on the 10-DOF problem of benchmarks/baselines.py
+(the same joint ranges and rate limits), in the same run. Targets: the compiled "icat" step at
+most 1/10 of mink's step, "hqp" no slower than mink's.
+
+Writes benchmarks/results/bench_icat.json (rendered into docs/benchmarks.md).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from importlib.metadata import version
 from pathlib import Path
+from typing import Any
 
 import daqp
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_step import cpu_time, machine, measure  # the shared machine report and timers
+from common import (
+    column,
+    cpu_time,
+    machine,
+    machine_lines,
+    measure,
+    stats_us,
+    table,
+    write_results,
+)
 
 import uvms
 from uvms import Controller, load_mission
+from uvms.backends.numba.controller import NumbaController
 from uvms.backends.numba.icat import icat_damping_code, icat_solve, icat_work_size, pack_levels
 from uvms.backends.numba.saturation import saturate_levels as saturate_compiled
 from uvms.control import task_priority
@@ -37,6 +58,7 @@ from uvms.control.methods.hqp import HqpLevel, hqp_solve
 from uvms.control.methods.icat import DEFAULT_ETA, icat_increments
 from uvms.control.pinv import make_metric
 from uvms.control.saturation import saturate_levels
+from uvms.tasks.joint_limits import JointLimits
 
 
 def problem() -> tuple[list, list, list, object, object, np.ndarray]:
@@ -48,8 +70,8 @@ def problem() -> tuple[list, list, list, object, object, np.ndarray]:
     tasks = [spec.task for spec in mission.tasks]
     ctrl = Controller(mission.robot, tasks, weights=mission.weights)
     stack = ctrl.stack(mission.robot.state(q))
-    Js = [J for J, _ in stack]
-    vs = [v for _, v in stack]
+    Js = [J for J, _, _ in stack]
+    vs = [v for _, v, _ in stack]
     acts = [np.ones(J.shape[0]) for J in Js]
     acts[-1] = np.array([1.0, 0.6, 0.3, 1.0])
     metric = make_metric(mission.weights, mission.robot.dof)
@@ -57,10 +79,66 @@ def problem() -> tuple[list, list, list, object, object, np.ndarray]:
     return Js, vs, acts, metric, mission.damping, limits
 
 
-def stats(t: np.ndarray) -> tuple[float, float, float]:
-    """``(median, p10, p90)`` in microseconds."""
-    us = 1e6 * t
-    return float(np.median(us)), float(np.percentile(us, 10)), float(np.percentile(us, 90))
+def versus_mink(repeats: int) -> tuple[list[dict[str, Any]], list[str]]:
+    """The control step with inequality tasks (joint limits first, velocity limits kept)
+    against mink's step with its configuration and velocity limits, in one run."""
+    mission = load_mission("paper-grasp")
+    robot = mission.robot
+    q = np.array(mission.q0, dtype=float)
+    q[:3] = [0.5, 0.4, 0.2]
+    q[6:] = np.radians([10.0, 30.0, -40.0, 5.0])
+    tasks = [JointLimits.from_robot(robot), *(spec.task for spec in mission.tasks)]
+    rows: list[dict[str, Any]] = []
+    notes: list[str] = []
+    cases: list[tuple[str, Callable[[], Any]]] = []
+    upper = np.asarray(robot.velocity_limits, dtype=float)
+    lower = -upper
+    zsat = np.empty(robot.dof)
+    scales = np.empty(len(tasks))
+    for method in ("icat", "paper", "hqp"):
+        ctrl = Controller(robot, tasks, method, mission.damping, mission.weights, saturate=True)
+        cases.append(
+            (
+                f"uvms.Controller.solve, {method}, saturate=True ({ctrl.backend})",
+                lambda c=ctrl: c.solve(q),
+            )
+        )
+        if method != "hqp":
+            flat = NumbaController(robot, tasks, method, mission.damping, mission.weights)
+            cases.append(
+                (f"NumbaController.step, {method}, no saturation (numba)", lambda c=flat: c.step(q))
+            )
+
+            def compiled_saturated(c: NumbaController = flat) -> None:
+                incs = np.array(c.contributions(q))
+                saturate_compiled(incs, len(incs), lower, upper, zsat, scales)
+
+            cases.append(
+                (
+                    f"NumbaController.contributions + compiled saturate_levels, {method}",
+                    compiled_saturated,
+                )
+            )
+    mink_median = None
+    try:
+        import baselines as bl
+
+        solve, _, note = bl.mink_step(robot.joint_limits, robot.joint_velocity_limits)
+        plain, _, _ = bl.mink_step()
+        notes.append(note + ": ConfigurationLimit + VelocityLimit on the 4 hinges")
+        cases.insert(0, ("mink.solve_ik (daqp), no limits", plain))
+        cases.insert(0, ("mink.solve_ik (daqp), ConfigurationLimit + VelocityLimit", solve))
+    except Exception as exc:  # mink is optional: say why it is missing
+        notes.append(f"mink skipped: {type(exc).__name__}: {exc}")
+    for name, fn in cases:
+        s = stats_us(measure(fn, repeats=repeats))
+        number = max(1, int(0.2 / (1e-6 * s["median"])))
+        if name.startswith("mink.solve_ik (daqp), Conf"):
+            mink_median = s["median"]
+        rows.append({"case": name, **s, "cpu": 1e6 * cpu_time(fn, number)})
+    for row in rows:
+        row["per_mink"] = None if mink_median is None else row["median"] / mink_median
+    return rows, notes
 
 
 def main() -> None:
@@ -69,8 +147,9 @@ def main() -> None:
     args = parser.parse_args()
     repeats = 9 if args.quick else 31
 
+    info = machine()
     print(f"uvms {uvms.__version__}, daqp {version('daqp')}: iCAT / HQP")
-    for line in machine():
+    for line in machine_lines(info):
         print("  " + line)
     Js, vs, acts, metric, damping, limits = problem()
     dof = Js[0].shape[1]
@@ -123,15 +202,84 @@ def main() -> None:
     ]
     rows = []
     for name, fn in cases:
-        t = measure(fn, repeats=repeats)
-        number = max(1, int(0.2 / float(np.median(t))))
-        rows.append((name, *stats(t), 1e6 * cpu_time(fn, number)))
-    base = rows[0][1]
-    print()
-    print("| case | median us | p10 us | p90 us | median / baseline | CPU us per call |")
-    print("|---|---:|---:|---:|---:|---:|")
-    for name, med, p10, p90, cpu in rows:
-        print(f"| {name} | {med:.2f} | {p10:.2f} | {p90:.2f} | {med / base:.3f} | {cpu:.2f} |")
+        st = stats_us(measure(fn, repeats=repeats))
+        number = max(1, int(0.2 / (1e-6 * st["median"])))
+        rows.append({"case": name, **st, "cpu": 1e6 * cpu_time(fn, number)})
+    for row in rows:
+        row["per_baseline"] = row["median"] / rows[0]["median"]
+    vs_rows, notes = versus_mink(repeats)
+    notes.insert(
+        0,
+        f"daqp {version('daqp')}; problem: {len(Js)} levels, rows "
+        f"{[J.shape[0] for J in Js]}, n = {dof}",
+    )
+    targets = []
+    mink_row = next(
+        (r for r in vs_rows if r["case"].startswith("mink.solve_ik (daqp), Conf")), None
+    )
+    if mink_row is not None:
+        mk = mink_row["median"]
+        for label, prefix, limit in (
+            (
+                "compiled icat step (+ compiled saturation) <= mink / 10",
+                "NumbaController.contributions + compiled saturate_levels, icat",
+                mk / 10.0,
+            ),
+            ("uvms.Controller icat step <= mink / 10", "uvms.Controller.solve, icat", mk / 10.0),
+            ("hqp step <= mink", "uvms.Controller.solve, hqp", mk),
+        ):
+            row = next(r for r in vs_rows if r["case"].startswith(prefix))
+            targets.append(
+                {
+                    "target": label,
+                    "limit": limit,
+                    "measured": row["median"],
+                    "verdict": "met" if row["median"] <= limit else "NOT met",
+                }
+            )
+    stat_cols = [
+        column("median", "median us", ".2f"),
+        column("p10", "p10 us", ".2f"),
+        column("p90", "p90 us", ".2f"),
+        column("cpu", "CPU us per call", ".2f"),
+    ]
+    tables = {
+        "solvers": table(
+            [
+                column("case", "case"),
+                *stat_cols,
+                column("per_baseline", "median / baseline", ".3f"),
+            ],
+            rows,
+        ),
+        "vs_mink": table(
+            [
+                column("case", "case (10 DOF, limits)"),
+                *stat_cols,
+                column("per_mink", "/ mink with limits", ".3f"),
+            ],
+            vs_rows,
+        ),
+        "targets": table(
+            [
+                column("target", "target"),
+                column("limit", "limit us", ".2f"),
+                column("measured", "measured us (median)", ".2f"),
+                column("verdict", "verdict"),
+            ],
+            targets,
+        ),
+    }
+    for name, tab in tables.items():
+        print(f"\n{name}:")
+        for row in tab["rows"]:
+            print(
+                "  "
+                + ", ".join(
+                    f"{k}={v:.4g}" if isinstance(v, float) else str(v) for k, v in row.items()
+                )
+            )
+    write_results("bench_icat", sys.argv[1:], info, tables, notes, args.quick)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,8 @@ Each table sits between ``<!-- table:NAME -->`` and ``<!-- /table:NAME -->`` in 
   tools/readme_tables.json with the date and load average: wall times are not reproducible,
   everything else is);
 - README ``methods-at-a-state``: ``examples/compare_methods_at_a_state.py``'s numbers;
+- README ``speed``: the default path's step and mission, rendered from the committed
+  benchmarks/results/bench_step.json (``make bench`` re-measures it);
 - docs/campaigns.md ``campaign-ranges``: the ``[campaign]`` table of the bundled
   ``paper-grasp-campaign`` mission, as the file has it; ``campaign-report``: ``uvms
   campaign``'s report of 100 runs of it (seed 0, one process), with the stored wall time.
@@ -190,6 +192,46 @@ def campaign_ranges_block() -> str:
     return f"```toml\n[campaign]\n{body}\n```\n"
 
 
+BENCH_STEP = ROOT / "benchmarks" / "results" / "bench_step.json"
+
+
+def speed_table() -> str:
+    """README: the default path's step and mission per method, from the committed results of
+    ``benchmarks/bench_step.py`` (rendered, not re-measured: docs/benchmarks.md has the rest)."""
+    res = json.loads(BENCH_STEP.read_text())
+    step = res["tables"]["step"]["rows"]
+    mission = res["tables"]["mission"]["rows"]
+    mink = next(
+        (r["median"] for r in res["tables"]["baselines"]["rows"] if r["op"].startswith("mink.")),
+        None,
+    )
+
+    def pick(rows: list[dict[str, Any]], method: str, prefix: str) -> float:
+        return float(
+            next(r["median"] for r in rows if r["method"] == method and r["op"].startswith(prefix))
+        )
+
+    lines = [
+        "| method | `uvms.Controller.solve` (us) | `NumbaController.step` (us) | "
+        "NumPy reference step (us) | mission, 2500 steps (ms) | NumPy mission (ms) |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for method in dict.fromkeys(r["method"] for r in step):
+        lines.append(
+            f"| {method} | {pick(step, method, 'uvms.Controller'):.1f} | "
+            f"{pick(step, method, 'NumbaController.step ('):.1f} | "
+            f"{pick(step, method, 'NumPy'):.0f} | {pick(mission, method, 'uvms.simulate'):.1f} | "
+            f"{pick(mission, method, 'NumPy'):.0f} |"
+        )
+    m = res["machine"]
+    note = (
+        f"\nMedians of `{res['command']}` ({res['date']}, load average "
+        f"{m['load_average_start'][0]} on {m['nproc']} shared cores)"
+        + (f"; mink's `solve_ik` {mink:.0f} us in the same run." if mink is not None else ".")
+    )
+    return "\n".join(lines) + "\n" + note + "\n"
+
+
 CAMPAIGN_COMMAND = (
     "uvms campaign paper-grasp-campaign --runs 100 --seed 0 --workers 1 --no-progress"
 )
@@ -252,6 +294,7 @@ def blocks(measure: bool) -> dict[Path, dict[str, Callable[[], str]]]:
             "paper-mission": paper_mission_table,
             "compare": compare,
             "methods-at-a-state": methods_at_a_state_table,
+            "speed": speed_table,
         },
         CAMPAIGNS: {"campaign-ranges": campaign_ranges_block, "campaign-report": campaign},
     }

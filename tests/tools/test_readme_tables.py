@@ -22,6 +22,12 @@ def test_readme_paper_mission_table_is_what_the_compiled_run_gives() -> None:
     assert _block(rt.README, "paper-mission") == rt.paper_mission_table()
 
 
+def test_readme_speed_table_is_the_committed_bench_step_results() -> None:
+    block = _block(rt.README, "speed")
+    assert block == rt.speed_table()
+    assert "| paper |" in block
+
+
 def test_campaigns_doc_quotes_the_bundled_campaign_ranges_as_the_file_has_them() -> None:
     block = _block(rt.CAMPAIGNS, "campaign-ranges")
     assert block == rt.campaign_ranges_block()

@@ -1,0 +1,304 @@
+"""A/B: the default path now against the old fast path (``uvms.fast`` at commit 75dda81).
+
+A is this tree: ``uvms.Controller(...).solve(q)`` and ``uvms.simulate(mission)`` with their
+default backend (compiled), and the compiled controller's flat call
+``NumbaController.step(q)``. B is the fast path before the one-engine redesign (commit
+``75dda81``, the last one with ``uvms.fast`` as the only compiled code): ``FastController.step(q)``
+and ``simulate_fast(mission)``. B runs from a ``git worktree`` of that commit, made in a
+temporary folder by this script (and removed at the end). Each side runs in its own
+subprocess with its own numba cache folder; the subprocesses alternate A, B, A, B, ... in the
+same run, each measuring every case (medians of timeit batches), so that a change of load hits
+both sides alike; the table gives the median over the rounds and the median of the per-round
+ratios A / B.
+
+Also the first-call times of each side: the cold compile (an empty ``NUMBA_CACHE_DIR``) and
+the cache load (a fresh process on the filled cache), and, for A, where the cold compile goes
+(numba's compile events per kernel, exclusive of the kernels it calls). Run::
+
+    .venv/bin/python benchmarks/bench_ab.py [--quick] [--rounds N] [--old COMMIT]
+
+Writes benchmarks/results/bench_ab.json (rendered into docs/benchmarks.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import ROOT, column, machine, machine_lines, table, write_results
+
+OLD_COMMIT = "75dda81"
+METHODS = ("paper", "augmented", "classical")
+#: Tolerance of the issue's "no slowdown" (within 10 %).
+SLOWDOWN_TOLERANCE = 1.10
+
+#: The timing worker; run as ``python -c WORKER side repeats`` with the side's src first on the
+#: path. Prints one JSON line: ``{case: median seconds per call}``.
+WORKER = r"""
+import json, sys, timeit, warnings
+import numpy as np
+side, repeats = sys.argv[1], int(sys.argv[2])
+from uvms import load_mission
+
+def med(fn, target_s, repeats):
+    fn()
+    t1 = timeit.timeit(fn, number=1)
+    number = max(1, int(target_s / max(t1, 1e-7)))
+    return float(np.median(timeit.repeat(fn, number=number, repeat=repeats)) / number)
+
+mission = load_mission("paper-grasp")
+q = np.array(mission.q0, dtype=float)
+q[:3] = [0.5, 0.4, 0.2]
+q[6:] = np.radians([10.0, 30.0, -40.0, 5.0])
+tasks = [s.task for s in mission.tasks]
+out = {}
+for method in %(methods)r:
+    if side == "A":
+        import uvms
+        from uvms.backends.numba.controller import NumbaController
+        ctrl = uvms.Controller(mission.robot, tasks, method, mission.damping, mission.weights)
+        assert ctrl.backend == "numba"
+        flat = NumbaController.from_mission(mission, method)
+        step = lambda c=ctrl: c.solve(q)
+        flat_step = lambda c=flat: c.step(q)
+        run = lambda m=method: uvms.simulate(mission, m)
+    else:
+        from uvms.fast import FastController, simulate_fast
+        fast = FastController.from_mission(mission, method)
+        step = flat_step = lambda c=fast: c.step(q)
+        run = lambda m=method: simulate_fast(mission, method=m)
+    out[f"step_default/{method}"] = med(step, 0.02, repeats)
+    out[f"step_flat/{method}"] = med(flat_step, 0.02, repeats)
+    out[f"mission/{method}"] = med(run, 0.0, repeats)
+print(json.dumps(out))
+"""
+
+#: First call: the warm-up of each side, timed in a fresh process (with the import), and for
+#: side A numba's compile events. Prints one JSON line.
+FIRST_CALL = r"""
+import json, sys, time
+t0 = time.perf_counter()
+side = sys.argv[1]
+from numba.core import event
+with event.install_recorder("numba:compile") as rec:
+    t1 = time.perf_counter()
+    if side == "A":
+        from uvms.backends.numba.warm import warm_up
+        t2 = time.perf_counter()
+        warm_up(batch=True)
+    else:
+        from uvms.fast import warm_up
+        t2 = time.perf_counter()
+        warm_up()
+    t3 = time.perf_counter()
+stack, incl, excl = [], {}, {}
+for ts, ev in rec.buffer:
+    fn = ev.data["dispatcher"].py_func
+    name = fn.__module__ + "." + fn.__qualname__
+    if ev.status == event.EventStatus.START:
+        stack.append([name, ts, 0.0])
+    else:
+        name, start, child = stack.pop()
+        dur = ts - start
+        incl[name] = incl.get(name, 0.0) + dur
+        excl[name] = excl.get(name, 0.0) + dur - child
+        if stack:
+            stack[-1][2] += dur
+print(json.dumps({"import_s": t2 - t1 + (t1 - t0), "warm_s": t3 - t2, "total_s": t3 - t0,
+                  "compiles": len(incl), "exclusive_s": excl}))
+"""
+
+
+def run_py(code: str, src: Path, cache: Path, *args: str) -> dict[str, Any]:
+    """Run ``code`` in a fresh interpreter with ``src`` first on the path and its own numba
+    cache folder; return the JSON of its last output line."""
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(src),
+        "NUMBA_CACHE_DIR": str(cache),
+        "MPLBACKEND": "Agg",
+    }
+    proc = subprocess.run(
+        [sys.executable, "-c", code, *args], env=env, capture_output=True, text=True
+    )
+    if proc.returncode != 0:
+        raise RuntimeError(f"worker failed ({src}):\n{proc.stderr[-3000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def old_worktree(commit: str, folder: Path) -> Path:
+    """``git worktree add --detach folder commit``; returns its ``src``."""
+    subprocess.run(
+        ["git", "worktree", "add", "--detach", "--quiet", str(folder), commit],
+        cwd=ROOT,
+        check=True,
+    )
+    return folder / "src"
+
+
+def remove_worktree(folder: Path) -> None:
+    subprocess.run(["git", "worktree", "remove", "--force", str(folder)], cwd=ROOT, check=False)
+    subprocess.run(["git", "worktree", "prune"], cwd=ROOT, check=False)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="3 rounds, fewer repeats")
+    parser.add_argument("--rounds", type=int, default=None, help="A/B rounds (default 7)")
+    parser.add_argument("--old", default=OLD_COMMIT, help="the old commit (default 75dda81)")
+    parser.add_argument("--no-cold", action="store_true", help="skip the cold compile timing")
+    args = parser.parse_args(argv)
+    rounds = args.rounds or (3 if args.quick else 7)
+    repeats = 5 if args.quick else 15
+
+    info = machine()
+    print("bench_ab: default path now (A) against uvms.fast at", args.old, "(B)")
+    for line in machine_lines(info):
+        print("  " + line)
+    tmp = Path(tempfile.mkdtemp(prefix="uvms-ab-"))
+    old_tree = tmp / "old"
+    notes: list[str] = []
+    try:
+        srcs = {"A": ROOT / "src", "B": old_worktree(args.old, old_tree)}
+        caches = {side: tmp / f"cache-{side}" for side in srcs}
+        first: dict[str, dict[str, Any]] = {}
+        for side in ("A", "B"):
+            if not args.no_cold:
+                cold = run_py(FIRST_CALL, srcs[side], caches[side], side)
+                first[side] = {"cold": cold}
+                print(f"  {side}: cold first call {cold['total_s']:.1f} s")
+            load = run_py(FIRST_CALL, srcs[side], caches[side], side)
+            first.setdefault(side, {})["load"] = load
+            print(f"  {side}: cache load {load['total_s']:.2f} s")
+        per_round: dict[str, dict[str, list[float]]] = {"A": {}, "B": {}}
+        for r in range(rounds):
+            for side in ("A", "B") if r % 2 == 0 else ("B", "A"):
+                res = run_py(
+                    WORKER % {"methods": METHODS}, srcs[side], caches[side], side, str(repeats)
+                )
+                for case, t in res.items():
+                    per_round[side].setdefault(case, []).append(t)
+            print(f"  round {r + 1}/{rounds} done")
+    finally:
+        remove_worktree(old_tree)
+        shutil.rmtree(tmp, ignore_errors=True)
+
+    rows: list[dict[str, Any]] = []
+    labels = {
+        "step_default": ("control step", "uvms.Controller.solve", "FastController.step", 1e6, "us"),
+        "step_flat": (
+            "control step, flat call",
+            "NumbaController.step",
+            "FastController.step",
+            1e6,
+            "us",
+        ),
+        "mission": ("paper mission, 2500 steps", "uvms.simulate", "simulate_fast", 1e3, "ms"),
+    }
+    for case in per_round["A"]:
+        kind, method = case.split("/")
+        what, a_name, b_name, scale, unit = labels[kind]
+        a = np.array(per_round["A"][case]) * scale
+        b = np.array(per_round["B"][case]) * scale
+        ratio = float(np.median(a / b))
+        rows.append(
+            {
+                "case": f"{what} [{method}]",
+                "unit": unit,
+                "a": a_name,
+                "a_median": float(np.median(a)),
+                "b": b_name,
+                "b_median": float(np.median(b)),
+                "ratio": ratio,
+                "ratio_min": float(np.min(a / b)),
+                "ratio_max": float(np.max(a / b)),
+                "verdict": "no slowdown" if ratio <= SLOWDOWN_TOLERANCE else "SLOWER",
+            }
+        )
+    first_rows = []
+    for side, label in (("A", "default path now"), ("B", f"uvms.fast at {args.old}")):
+        f = first[side]
+        first_rows.append(
+            {
+                "side": label,
+                "cold": f["cold"]["total_s"] if "cold" in f else None,
+                "compiles": f["cold"]["compiles"] if "cold" in f else None,
+                "load": f["load"]["total_s"],
+                "load_import": f["load"]["import_s"],
+            }
+        )
+    kernel_rows = []
+    if "cold" in first.get("A", {}):
+        excl = first["A"]["cold"]["exclusive_s"]
+        total = sum(excl.values())
+        for name, s in sorted(excl.items(), key=lambda kv: -kv[1])[:12]:
+            kernel_rows.append(
+                {
+                    "kernel": name.removeprefix("uvms.backends.numba."),
+                    "s": s,
+                    "share": 100.0 * s / total,
+                }
+            )
+        notes.append(
+            f"cold compile of A: {len(excl)} compiled functions, {total:.1f} s inside numba's "
+            "compile events (exclusive times sum to it)"
+        )
+    tables = {
+        "ab": table(
+            [
+                column("case", "case"),
+                column("unit", "unit"),
+                column("a", "A: now"),
+                column("a_median", "A median", ".2f"),
+                column("b", f"B: {args.old}"),
+                column("b_median", "B median", ".2f"),
+                column("ratio", "A / B (median of rounds)", ".3f"),
+                column("ratio_min", "min", ".3f"),
+                column("ratio_max", "max", ".3f"),
+                column("verdict", "within 10 %"),
+            ],
+            rows,
+        ),
+        "first_call": table(
+            [
+                column("side", "side"),
+                column("cold", "cold compile (s)", ".1f"),
+                column("compiles", "functions compiled", ""),
+                column("load", "cache load, fresh process (s)", ".2f"),
+                column("load_import", "of which imports (s)", ".2f"),
+            ],
+            first_rows,
+        ),
+        "compile_kernels": table(
+            [
+                column("kernel", "function (A, cold)"),
+                column("s", "compile s (exclusive)", ".2f"),
+                column("share", "share %", ".1f"),
+            ],
+            kernel_rows,
+        ),
+    }
+    notes.append(f"{rounds} rounds A/B alternating, {repeats} timeit repeats per case and round")
+    for row in rows:
+        print(
+            f"  {row['case']}: A {row['a_median']:.2f} {row['unit']}, "
+            f"B {row['b_median']:.2f} {row['unit']}, A/B {row['ratio']:.3f}"
+        )
+    write_results(
+        "bench_ab", sys.argv[1:] if argv is None else argv, info, tables, notes, args.quick
+    )
+
+
+if __name__ == "__main__":
+    main()
