@@ -26,6 +26,7 @@ import argparse
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -36,7 +37,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import ROOT, column, machine, machine_lines, table, write_results
+from common import RESULTS, ROOT, column, machine, machine_lines, table, write_results
 
 OLD_COMMIT = "75dda81"
 METHODS = ("paper", "augmented", "classical")
@@ -56,6 +57,16 @@ def med(fn, target_s, repeats):
     t1 = timeit.timeit(fn, number=1)
     number = max(1, int(target_s / max(t1, 1e-7)))
     return float(np.median(timeit.repeat(fn, number=number, repeat=repeats)) / number)
+
+def cpu(fn, target_s):
+    # process CPU time per call over about target_s of calls (not counting waits for a core)
+    import time
+    t1 = timeit.timeit(fn, number=1)
+    number = max(3, int(target_s / max(t1, 1e-7)))
+    t0 = time.process_time()
+    for _ in range(number):
+        fn()
+    return (time.process_time() - t0) / number
 
 mission = load_mission("paper-grasp")
 q = np.array(mission.q0, dtype=float)
@@ -81,6 +92,9 @@ for method in %(methods)r:
     out[f"step_default/{method}"] = med(step, 0.02, repeats)
     out[f"step_flat/{method}"] = med(flat_step, 0.02, repeats)
     out[f"mission/{method}"] = med(run, 0.0, repeats)
+    out[f"cpu:step_default/{method}"] = cpu(step, 0.1)
+    out[f"cpu:step_flat/{method}"] = cpu(flat_step, 0.1)
+    out[f"cpu:mission/{method}"] = cpu(run, 0.1)
 print(json.dumps(out))
 """
 
@@ -120,6 +134,14 @@ print(json.dumps({"import_s": t2 - t1 + (t1 - t0), "warm_s": t3 - t2, "total_s":
 """
 
 
+def verdict(wall_ratio: float, cpu_ratio: float) -> str:
+    """The issue's criterion on both ratios A / B: ``"no slowdown"`` when both are at most
+    :data:`SLOWDOWN_TOLERANCE`, ``"SLOWER"`` when both exceed it, else ``"unresolved"`` (the
+    wall and CPU medians disagree: the machine's load is larger than the effect)."""
+    ok = [r <= SLOWDOWN_TOLERANCE for r in (wall_ratio, cpu_ratio)]
+    return "no slowdown" if all(ok) else "SLOWER" if not any(ok) else "unresolved"
+
+
 def run_py(code: str, src: Path, cache: Path, *args: str) -> dict[str, Any]:
     """Run ``code`` in a fresh interpreter with ``src`` first on the path and its own numba
     cache folder; return the JSON of its last output line."""
@@ -157,7 +179,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--quick", action="store_true", help="3 rounds, fewer repeats")
     parser.add_argument("--rounds", type=int, default=None, help="A/B rounds (default 7)")
     parser.add_argument("--old", default=OLD_COMMIT, help="the old commit (default 75dda81)")
-    parser.add_argument("--no-cold", action="store_true", help="skip the cold compile timing")
+    parser.add_argument(
+        "--no-cold",
+        action="store_true",
+        help="do not re-time the cold compile (the caches are still filled, untimed); keep the "
+        "cold numbers of the last results file",
+    )
     args = parser.parse_args(argv)
     rounds = args.rounds or (3 if args.quick else 7)
     repeats = 5 if args.quick else 15
@@ -166,6 +193,8 @@ def main(argv: list[str] | None = None) -> None:
     print("bench_ab: default path now (A) against uvms.fast at", args.old, "(B)")
     for line in machine_lines(info):
         print("  " + line)
+    # SIGTERM (timeout, kill) exits through the finally below: the worktree is removed.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     tmp = Path(tempfile.mkdtemp(prefix="uvms-ab-"))
     old_tree = tmp / "old"
     notes: list[str] = []
@@ -173,8 +202,21 @@ def main(argv: list[str] | None = None) -> None:
         srcs = {"A": ROOT / "src", "B": old_worktree(args.old, old_tree)}
         caches = {side: tmp / f"cache-{side}" for side in srcs}
         first: dict[str, dict[str, Any]] = {}
+        previous = RESULTS / "bench_ab.json"
+        if args.no_cold and previous.exists():  # keep the last cold measurement, and say so
+            old_res = json.loads(previous.read_text())
+            for side, kept in old_res.get("first_call_raw", {}).items():
+                if "cold" in kept:
+                    first[side] = {"cold": kept["cold"]}
+            if first:
+                notes.append(
+                    f"cold compile and compile times kept from the run of {old_res['date']} "
+                    f"(load average {old_res['machine']['load_average_start']}; --no-cold)"
+                )
         for side in ("A", "B"):
-            if not args.no_cold:
+            if args.no_cold:  # the fresh cache still has to be filled: untimed
+                run_py(FIRST_CALL, srcs[side], caches[side], side)
+            else:
                 cold = run_py(FIRST_CALL, srcs[side], caches[side], side)
                 first[side] = {"cold": cold}
                 print(f"  {side}: cold first call {cold['total_s']:.1f} s")
@@ -207,11 +249,18 @@ def main(argv: list[str] | None = None) -> None:
         "mission": ("paper mission, 2500 steps", "uvms.simulate", "simulate_fast", 1e3, "ms"),
     }
     for case in per_round["A"]:
+        if case.startswith("cpu:"):
+            continue
         kind, method = case.split("/")
         what, a_name, b_name, scale, unit = labels[kind]
         a = np.array(per_round["A"][case]) * scale
         b = np.array(per_round["B"][case]) * scale
         ratio = float(np.median(a / b))
+        cpu_ratio = float(
+            np.median(
+                np.array(per_round["A"]["cpu:" + case]) / np.array(per_round["B"]["cpu:" + case])
+            )
+        )
         rows.append(
             {
                 "case": f"{what} [{method}]",
@@ -223,7 +272,8 @@ def main(argv: list[str] | None = None) -> None:
                 "ratio": ratio,
                 "ratio_min": float(np.min(a / b)),
                 "ratio_max": float(np.max(a / b)),
-                "verdict": "no slowdown" if ratio <= SLOWDOWN_TOLERANCE else "SLOWER",
+                "cpu_ratio": cpu_ratio,
+                "verdict": verdict(ratio, cpu_ratio),
             }
         )
     first_rows = []
@@ -266,7 +316,8 @@ def main(argv: list[str] | None = None) -> None:
                 column("ratio", "A / B (median of rounds)", ".3f"),
                 column("ratio_min", "min", ".3f"),
                 column("ratio_max", "max", ".3f"),
-                column("verdict", "within 10 %"),
+                column("cpu_ratio", "A / B, CPU time", ".3f"),
+                column("verdict", "within 10 % (wall and CPU)"),
             ],
             rows,
         ),
@@ -296,7 +347,13 @@ def main(argv: list[str] | None = None) -> None:
             f"B {row['b_median']:.2f} {row['unit']}, A/B {row['ratio']:.3f}"
         )
     write_results(
-        "bench_ab", sys.argv[1:] if argv is None else argv, info, tables, notes, args.quick
+        "bench_ab",
+        sys.argv[1:] if argv is None else argv,
+        info,
+        tables,
+        notes,
+        args.quick,
+        extra={"first_call_raw": first},
     )
 
 

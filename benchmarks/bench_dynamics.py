@@ -86,13 +86,20 @@ def build(with_arm: bool = True) -> DynamicsModel:
 
 def measure(fn: Callable[[], object], repeats: int) -> np.ndarray:
     """Wall times (s) of ``repeats`` calls of ``fn`` after one warm-up call."""
+    return measure_wall_cpu(fn, repeats)[0]
+
+
+def measure_wall_cpu(fn: Callable[[], object], repeats: int) -> tuple[np.ndarray, np.ndarray]:
+    """Wall and process CPU times (s) of ``repeats`` calls of ``fn`` after a warm-up call."""
     fn()
-    out = np.empty(repeats)
+    wall = np.empty(repeats)
+    cpu = np.empty(repeats)
     for i in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        out[i] = time.perf_counter() - t0
-    return out
+        wall[i] = time.perf_counter() - t0
+        cpu[i] = time.process_time() - c0
+    return wall, cpu
 
 
 def cold_start() -> float:
@@ -225,6 +232,7 @@ def main() -> None:
         vtwin.advance_into(xv, u[:6], c, w, INNER * 0.001, INNER, outv, diagv)
 
     rows = []
+    cpus: list[float] = []
     for name, fn, reps, scale in [
         ("compiled kernel, one call of 25,000 inner steps", kernel_once, repeats, 1.0),
         ("compiled, 2,500 control steps via advance_into", control_loop_unchecked, repeats, 1.0),
@@ -232,8 +240,9 @@ def main() -> None:
         ("compiled kernel, vehicle without arm", kernel_vehicle_only, repeats, 1.0),
         ("NumPy reference (2,500 inner steps x 10)", reference, 3 if args.quick else 5, 10.0),
     ]:
-        t = measure(fn, reps) * scale
-        rows.append((name, t))
+        wall, cpu = measure_wall_cpu(fn, reps)
+        rows.append((name, wall * scale))
+        cpus.append(float(np.median(cpu)) * scale)
     ref_median = float(np.median(rows[-1][1]))
 
     out_rows = []
@@ -245,16 +254,21 @@ def main() -> None:
                 "median": 1e3 * float(np.median(t)),
                 "min": 1e3 * float(t.min()),
                 "iqr": 1e3 * float(q3 - q1),
+                "cpu": 1e3 * cpus[len(out_rows)],
                 "speedup": ref_median / float(np.median(t)),
             }
         )
         print(f"  {name}: median {out_rows[-1]['median']:.1f} ms")
     kernel_median = out_rows[0]["median"]
+    kernel_cpu = out_rows[0]["cpu"]
     notes = [
         f"repeats: {repeats} (the reference: 250 control steps, times x10)",
-        f"target: 25,000 inner steps in at most {TARGET_MS:.0f} ms compiled: "
+        f"target: 25,000 inner steps in at most {TARGET_MS:.0f} ms compiled: wall "
         + ("met" if kernel_median <= TARGET_MS else "NOT met")
-        + f" ({kernel_median:.1f} ms median, {kernel_median / INNER * 1e3:.2f} us per RK4 step)",
+        + f" ({kernel_median:.1f} ms median, {kernel_median / INNER * 1e3:.2f} us per RK4 step),"
+        " CPU "
+        + ("met" if kernel_cpu <= TARGET_MS else "NOT met")
+        + f" ({kernel_cpu:.1f} ms median: the time without waiting for a core)",
     ]
     if args.cold:
         notes.append(
@@ -267,6 +281,7 @@ def main() -> None:
                 column("median", "median ms", ".1f"),
                 column("min", "min ms", ".1f"),
                 column("iqr", "IQR ms", ".1f"),
+                column("cpu", "CPU ms (median)", ".1f"),
                 column("speedup", "x faster than reference", ".0f"),
             ],
             out_rows,

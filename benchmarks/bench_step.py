@@ -176,11 +176,13 @@ def main(argv: list[str] | None = None) -> None:
         )
 
     targets: list[dict[str, Any]] = []
+    labels = {"uvms.Controller": "default step", "NumbaController.step (": "flat step"}
     for row in step_rows:
-        if row["op"].startswith("uvms.Controller") and mink is not None:
+        label = next((v for k, v in labels.items() if row["op"].startswith(k)), None)
+        if label is not None and mink is not None:
             targets.append(
                 {
-                    "target": f"[{row['method']}] default step <= mink solve_ik / 10",
+                    "target": f"[{row['method']}] {label} <= mink solve_ik / 10",
                     "limit": mink / 10.0,
                     "measured": row["median"],
                     "unit": "us",

@@ -155,6 +155,7 @@ def write_results(
     tables: dict[str, dict[str, Any]],
     notes: Sequence[str] = (),
     quick: bool = False,
+    extra: dict[str, Any] | None = None,
 ) -> Path:
     """Write ``benchmarks/results/<name>.json`` (atomically: a temporary file, then rename).
 
@@ -165,6 +166,7 @@ def write_results(
         tables: ``{table name: table(...)}``.
         notes: Free-text lines (skipped baselines, targets, ...).
         quick: Whether the run used ``--quick`` (fewer repeats).
+        extra: More top-level entries (raw data a later run may reuse).
 
     Returns:
         The path written.
@@ -178,6 +180,7 @@ def write_results(
         "machine": info,
         "tables": tables,
         "notes": list(notes),
+        **(extra or {}),
     }
     RESULTS.mkdir(exist_ok=True)
     path = RESULTS / f"{name}.json"
