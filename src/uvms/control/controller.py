@@ -115,8 +115,8 @@ class Controller:
         self._switch: list[NDArray[np.bool_] | None] = [
             np.zeros(t.dim, dtype=bool) if t.is_inequality else None for t in self.tasks
         ]
-        #: Per task, the activation of each of its rows at the last call (what the method used).
-        self.last_activations: list[FloatArray] = [np.zeros(t.dim) for t in self.tasks]
+        self._last_activations: list[FloatArray] = [np.zeros(t.dim) for t in self.tasks]
+        self._activations_stale = False  # the compiled step's are read on demand
         #: Why ``backend="auto"`` did not take the compiled backend, or ``None``.
         self.backend_note: str | None = None
         self._compiled = None
@@ -177,14 +177,22 @@ class Controller:
         if self._compiled is not None:
             self._compiled.reset()
 
-    def _read_compiled_activations(self) -> None:
-        """:attr:`last_activations` from the compiled step's row activations."""
-        assert self._compiled is not None  # called after a compiled step only
-        rows = self._compiled.row_activations_used()
-        start = 0
-        for i, task in enumerate(self.tasks):
-            self.last_activations[i] = rows[start : start + task.dim].copy()
-            start += task.dim
+    @property
+    def last_activations(self) -> list[FloatArray]:
+        """Per task, the activation of each of its rows at the last call (what the method
+        used; zeros before the first call).
+
+        On the compiled backend they are read from the step's work array when asked for, not
+        after every step (a copy per step was the largest part of a step's Python cost).
+        """
+        if self._activations_stale and self._compiled is not None:
+            rows = self._compiled.row_activations_used()
+            start = 0
+            for i, task in enumerate(self.tasks):
+                self._last_activations[i] = rows[start : start + task.dim].copy()
+                start += task.dim
+            self._activations_stale = False
+        return self._last_activations
 
     # -- the stack -------------------------------------------------------------------------
     def stack(
@@ -335,17 +343,21 @@ class Controller:
             ControlError: A reference names no task.
             SingularityError: An active task needs ``T(Theta)`` at pitch near +-90 deg.
         """
-        limits = self.robot.velocity_limits
         if self._compiled is not None:
-            qv = q.q if isinstance(q, State) else self.robot.check_q(q)
-            obj = q.object_in_world if isinstance(q, State) else object_in_world
-            if self.saturate:
-                incs = self._compiled.contributions(qv, references, self._activations(active), obj)
-                zeta = saturate_levels(incs, limits)[0]
+            if isinstance(q, State):
+                qv, obj = q.q, q.object_in_world
+            elif type(q) is np.ndarray and q.dtype == np.float64:
+                qv, obj = q, object_in_world  # the compiled step checks its shape and finiteness
             else:
-                zeta = self._compiled.solve(qv, references, self._activations(active), obj)
-            self._read_compiled_activations()
-            return zeta
+                qv, obj = self.robot.check_q(q), object_in_world
+            # No flags: the compiled step's default (all active) kernel, no array built.
+            act = None if active is None else self._activations(active)
+            self._activations_stale = True
+            if self.saturate:
+                incs = self._compiled.contributions(qv, references, act, obj)
+                return saturate_levels(incs, self.robot.velocity_limits)[0]
+            return self._compiled.solve(qv, references, act, obj)
+        limits = self.robot.velocity_limits
         box = (-limits, limits) if self.saturate else None
         incs = self.contributions(q, references, active, object_in_world, box)
         if self.saturate and self.method != "hqp":
