@@ -82,6 +82,12 @@ def assert_runs_agree(mission: Mission) -> None:
         a, b = ref.summary[key], fast.summary[key]
         if isinstance(a, float) or (isinstance(a, list) and a and isinstance(a[0], float)):
             np.testing.assert_allclose(b, a, rtol=0, atol=LOG_TOL, err_msg=key)
+        elif key == "min_margin":  # {task: float or None}
+            assert a.keys() == b.keys(), key
+            for name in a:
+                assert (a[name] is None) == (b[name] is None), f"{key}.{name}"
+                if a[name] is not None:
+                    assert abs(b[name] - a[name]) <= LOG_TOL, f"{key}.{name}"
         else:
             assert a == b, key
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -14,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+import uvms
 from uvms.cli import compare_cmd, run_cmd
 from uvms.cli import main as cli_main
 from uvms.simulation import mission as mission_module
@@ -451,3 +453,22 @@ def test_a_uvms_warning_is_one_line_and_the_run_goes_on(
     assert len(lines) == 1 and lines[0].startswith("uvms: warning: "), err
     assert "key 'tasks[1].k2'" in lines[0] and "unstable" in lines[0]
     assert (out / "summary.json").is_file()
+
+
+def test_compare_table_gains_a_min_margin_column_per_inequality_task() -> None:
+    mission = dataclasses.replace(uvms.load_mission("seabed-approach"), duration=0.5)
+    results = {m: uvms.simulate(mission, method=m) for m in ("paper", "icat")}
+    columns = compare_cmd.comparison_columns(results)
+    inequality = [s.task.name for s in mission.tasks if s.task.is_inequality]
+    assert [k for k, _ in columns[len(compare_cmd.COLUMNS) :]] == [
+        f"min_margin.{name}" for name in inequality
+    ]
+    rows = compare_cmd.comparison_rows(results)
+    for row, result in zip(rows, results.values(), strict=True):
+        for name in inequality:
+            assert row[f"min_margin.{name}"] == result.summary["min_margin"][name]
+    table = compare_cmd.markdown_table(rows, columns)
+    assert "min margin camera_view" in table.splitlines()[0]
+    # a mission without inequality tasks keeps the plain columns
+    plain = dataclasses.replace(uvms.load_mission("paper-grasp"), duration=0.1)
+    assert compare_cmd.comparison_columns({"paper": uvms.simulate(plain)}) == compare_cmd.COLUMNS

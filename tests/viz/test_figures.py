@@ -13,7 +13,14 @@ from matplotlib.figure import Figure
 import uvms.simulation as sim
 from uvms.errors import InputError
 from uvms.simulation import Activation, Result
-from uvms.viz import FIGURE_FILES, compare_figure, mission_figures, save_mission_figures
+from uvms.viz import (
+    FIGURE_FILES,
+    MARGINS_FILE,
+    compare_figure,
+    figure_margins,
+    mission_figures,
+    save_mission_figures,
+)
 from uvms.viz import figures as figures_module
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -208,3 +215,31 @@ def test_compare_figure_needs_results(tmp_path: Path) -> None:
     with pytest.raises(InputError):
         compare_figure({}, tmp_path / "x.png")
     assert list(tmp_path.iterdir()) == []
+
+
+# -- the margins figure ------------------------------------------------------------------------
+
+
+def test_margins_figure_has_one_panel_per_inequality_task_in_its_units(tmp_path: Path) -> None:
+    mission = sim.load_mission("seabed-approach")
+    result = sim.simulate(dataclasses.replace(mission, duration=2.0))
+    paths = save_mission_figures(result, tmp_path)
+    assert paths[-1].name == MARGINS_FILE and paths[-1].stat().st_size > 0
+    fig = figure_margins(result)
+    inequality = [s.task.name for s in result.mission.tasks if s.task.is_inequality]
+    assert [ax.get_title(loc="left").split(":")[0] for ax in fig.axes] == inequality
+    units = {ax.get_title(loc="left").split(":")[0]: ax.get_ylabel() for ax in fig.axes}
+    assert units["joint_limits"] == units["camera_view"] == "margin (deg)"
+    assert units["vehicle_altitude"] == units["grasper_clearance"] == "margin (m)"
+    line = fig.axes[-1].get_lines()[0]  # the camera's margin, in deg
+    np.testing.assert_allclose(
+        line.get_ydata(), np.degrees(result.log["margin_camera_view_angle"]), rtol=1e-12
+    )
+
+
+def test_margins_figure_refuses_a_mission_without_inequality_tasks(
+    result: Result, tmp_path: Path
+) -> None:
+    with pytest.raises(InputError, match="no inequality task"):
+        figure_margins(result)
+    assert MARGINS_FILE not in [p.name for p in save_mission_figures(result, tmp_path)]

@@ -22,7 +22,7 @@ from scipy.spatial.transform import Rotation
 
 import uvms.simulation as sim
 from uvms.control import METHODS
-from uvms.errors import InputError
+from uvms.errors import InputError, UvmsWarning
 from uvms.model.rotations import rotation_from_euler
 from uvms.simulation import Result
 from uvms.simulation.result import Log
@@ -35,6 +35,7 @@ from uvms.viz.html import (
     replay_payload,
     save_html_comparison,
     save_html_replay,
+    scene_extras_from_mission,
 )
 from uvms.viz.html.payload import activation_columns, encode_array, quaternion_xyzw, switch_events
 
@@ -739,3 +740,61 @@ def test_run_html_writes_a_working_replay_for_every_bundled_mission(
     opened = open_replay(replay)
     _no_errors(opened)
     assert opened.page.evaluate("uvmsReplay.range()")[1] == pytest.approx(25.0)
+
+
+# -- the mission's extras ----------------------------------------------------------------------
+
+
+def _page_payload(path: Path) -> dict[str, Any]:
+    text = path.read_text()
+    data = re.search(r'<script type="application/json" id="uvms-data">(.*?)</script>', text, re.S)
+    assert data is not None
+    return json.loads(data.group(1))
+
+
+def _short_bundled(tmp_path: Path, name: str, duration: float) -> Path:
+    text = (resources.files("uvms") / "data" / "missions" / f"{name}.toml").read_text()
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text.replace("duration_s = 25.0", f"duration_s = {duration}"))
+    assert tomllib.loads(path.read_text())["duration_s"] == duration
+    return path
+
+
+def test_scene_extras_from_mission_reads_seabed_obstacles_and_camera() -> None:
+    ex = scene_extras_from_mission(sim.load_mission("seabed-approach"))
+    assert ex.seabed_z_m == 1.15
+    (ob,) = ex.obstacles
+    np.testing.assert_array_equal(ob.centre_m, [1.9, 1.1, 0.55])
+    assert ob.radius_m == 0.25
+    assert ex.camera is not None
+    np.testing.assert_array_equal(ex.camera.position_in_body_m, [0.3, 0.0, 0.0])
+    np.testing.assert_array_equal(ex.camera.axis_in_body, [1.0, 0.0, 0.0])
+    assert ex.camera.half_angle_rad == pytest.approx(np.radians(45.0), abs=1e-15)
+    assert scene_extras_from_mission(sim.load_mission("paper-grasp")).is_empty()
+
+
+def test_scene_extras_from_mission_leave_out_a_tilted_seabed_with_a_warning() -> None:
+    data = tomllib.loads(
+        (resources.files("uvms") / "data" / "missions" / "paper-grasp.toml").read_text()
+    )
+    data["seabed"] = {"point_m": [0.0, 0.0, 2.0], "normal": [0.1, 0.0, -1.0]}
+    mission = sim.mission_from_dict(data)
+    with pytest.warns(UvmsWarning, match="tilted seabed"):
+        assert scene_extras_from_mission(mission).seabed_z_m is None
+
+
+@pytest.mark.parametrize("command", ["run", "compare"])
+def test_html_of_run_and_compare_carries_the_missions_seabed_obstacles_and_camera(
+    command: str, tmp_path: Path
+) -> None:
+    out = tmp_path / "out"
+    mission = _short_bundled(tmp_path, "seabed-approach", 0.5)
+    extra = ["--no-figures", "--no-progress"] if command == "run" else []
+    proc = _uvms(command, str(mission), "--out", str(out), "--html", *extra)
+    assert proc.returncode == 0, proc.stderr
+    page = out / ("replay.html" if command == "run" else "compare.html")
+    extras = _page_payload(page)["scene"]["extras"]
+    assert extras["seabed_z_m"] == 1.15
+    assert extras["obstacles"] == [{"centre_m": [1.9, 1.1, 0.55], "radius_m": 0.25}]
+    assert extras["camera"]["half_angle_rad"] == pytest.approx(np.radians(45.0))
+    assert extras["camera"]["position_in_body_m"] == [0.3, 0.0, 0.0]

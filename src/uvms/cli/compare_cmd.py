@@ -33,8 +33,24 @@ COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
+def margin_columns(results: dict[str, Result]) -> tuple[tuple[str, str], ...]:
+    """One column per inequality task: its smallest margin over the run (``min_margin``)."""
+    names: list[str] = []
+    for result in results.values():
+        for name in result.summary.get("min_margin") or {}:
+            if name not in names:
+                names.append(name)
+    return tuple((f"min_margin.{name}", f"min margin {name}") for name in names)
+
+
+def comparison_columns(results: dict[str, Result]) -> tuple[tuple[str, str], ...]:
+    """The columns of the comparison: :data:`COLUMNS`, then the margin columns."""
+    return COLUMNS + margin_columns(results)
+
+
 def comparison_rows(results: dict[str, Result]) -> list[dict[str, Any]]:
-    """One row of comparison numbers per method."""
+    """One row of comparison numbers per method (keys: :func:`comparison_columns`)."""
+    margins = margin_columns(results)
     rows = []
     for method, result in results.items():
         s = result.summary
@@ -42,6 +58,9 @@ def comparison_rows(results: dict[str, Result]) -> list[dict[str, Any]]:
         row = {k: s.get(k) for k, _ in COLUMNS}
         row["method"] = method
         row["max_final_joint_error_deg"] = None if joint is None else float(np.max(np.abs(joint)))
+        min_margin = s.get("min_margin") or {}
+        for key, _ in margins:
+            row[key] = min_margin.get(key.removeprefix("min_margin."))
         rows.append(row)
     return rows
 
@@ -54,11 +73,13 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
-def markdown_table(rows: list[dict[str, Any]]) -> str:
-    """The comparison as a markdown table."""
-    head = "| " + " | ".join(title for _, title in COLUMNS) + " |"
-    rule = "|" + "|".join("---" for _ in COLUMNS) + "|"
-    body = ["| " + " | ".join(_fmt(r[k]) for k, _ in COLUMNS) + " |" for r in rows]
+def markdown_table(
+    rows: list[dict[str, Any]], columns: tuple[tuple[str, str], ...] = COLUMNS
+) -> str:
+    """The comparison as a markdown table (``columns``: (key, title) pairs)."""
+    head = "| " + " | ".join(title for _, title in columns) + " |"
+    rule = "|" + "|".join("---" for _ in columns) + "|"
+    body = ["| " + " | ".join(_fmt(r.get(k)) for k, _ in columns) + " |" for r in rows]
     return "\n".join([head, rule, *body]) + "\n"
 
 
@@ -104,10 +125,11 @@ def compare(mission: str, out: Path | None, allow_long: bool, backend: str, html
         ensure_compiled(backend)
         results = {method: simulate(m, method=method, backend=backend) for method in METHODS}
         rows = comparison_rows(results)
-        table = markdown_table(rows)
+        columns = comparison_columns(results)
+        table = markdown_table(rows, columns)
         (tmp / "compare.md").write_text(f"# {m.name}: priority methods compared\n\n{table}")
         buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=[k for k, _ in COLUMNS])
+        writer = csv.DictWriter(buf, fieldnames=[k for k, _ in columns])
         writer.writeheader()
         writer.writerows(rows)
         (tmp / "compare.csv").write_text(buf.getvalue())
@@ -115,8 +137,9 @@ def compare(mission: str, out: Path | None, allow_long: bool, backend: str, html
 
         compare_figure(results, tmp / "compare.png")
         if html:
-            from uvms.viz.html import save_html_comparison
+            from uvms.viz.html import save_html_comparison, scene_extras_from_mission
 
-            save_html_comparison(results, tmp / "compare.html")
+            extras = scene_extras_from_mission(m)
+            save_html_comparison(results, tmp / "compare.html", extras=extras)
     click.echo(table)
     click.echo(f"outputs: {folder}/")

@@ -108,6 +108,34 @@ class _SettleTracker:
         return first_t if not self.any_bad else self.settle_t
 
 
+class _MarginTracker:
+    """The smallest margin to each inequality task's bounds over the rows, chunk by chunk.
+
+    An inequality task logs ``margin_<task>_<component>`` (the signed distance to the nearest
+    bound, in the task's SI units: m, rad or m^3; negative = violated); the tracker keeps, per
+    task, the minimum over its components and over every row fed.
+    """
+
+    def __init__(self, layout: LogLayout) -> None:
+        flags = layout.task_inequality or (False,) * len(layout.task_names)
+        self._slices = {
+            name: layout.task_error(i)
+            for i, (name, inequality) in enumerate(zip(layout.task_names, flags, strict=True))
+            if inequality
+        }
+        self._min = dict.fromkeys(self._slices, math.inf)
+
+    def update(self, chunk: FloatArray) -> None:
+        for name, cols in self._slices.items():
+            low = float(np.min(chunk[:, cols]))
+            if math.isnan(low) or low < self._min[name]:  # a NaN stays: the result is None
+                self._min[name] = low
+
+    def result(self) -> dict[str, float | None]:
+        """``{task name: minimum margin}``; ``None`` where a margin was not finite."""
+        return {k: (v if math.isfinite(v) else None) for k, v in self._min.items()}
+
+
 class StreamingSummary:
     """The reductions behind ``summary.json``, fed one chunk of log rows at a time.
 
@@ -134,6 +162,7 @@ class StreamingSummary:
         self._max_cmd = -math.inf
         self._min_scale = math.inf
         self._finite = True
+        self._margins = _MarginTracker(layout)
 
     def update(self, chunk: FloatArray) -> None:
         """Account for the next rows (``chunk``, (k, columns))."""
@@ -163,6 +192,7 @@ class StreamingSummary:
         self._min_dist = min(self._min_dist, float(np.min(dist)))
         self._last_dist = float(dist[-1])
         self._last = chunk[-1].copy()
+        self._margins.update(chunk)
         self.rows += chunk.shape[0]
 
     def summary(self, info: RunInfo) -> dict[str, Any]:
@@ -203,6 +233,7 @@ class StreamingSummary:
         out["max_zeta_norm"] = self._max_zeta
         out["max_command_norm"] = self._max_cmd
         out["min_saturation_scale"] = self._min_scale
+        out["min_margin"] = self._margins.result()
         reason = failure_reason(
             self._finite, pos_settle, m.success_tolerance_m, self._last_dist, self._min_dist
         )

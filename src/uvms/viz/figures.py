@@ -26,15 +26,20 @@ from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
 from uvms._validation import FloatArray
+from uvms.errors import InputError
 from uvms.io.atomic import atomic_file as atomic_path
 from uvms.model.rotations import rotation_from_euler
 from uvms.tasks import (
+    CameraView,
     GrasperPose,
     GrasperPosition,
     Heading,
     JointConfiguration,
+    JointLimits,
+    Manipulability,
     RollPitch,
     Task,
+    Tilt,
     VehicleAttitude,
 )
 
@@ -46,8 +51,10 @@ if TYPE_CHECKING:
 __all__ = [
     "DPI",
     "FIGURE_FILES",
+    "MARGINS_FILE",
     "VEHICLE_SIZE_M",
     "compare_figure",
+    "figure_margins",
     "mission_figures",
     "save_figure",
     "save_mission_figures",
@@ -57,6 +64,8 @@ __all__ = [
 #: Resolution of saved PNGs, dots per inch.
 DPI = 130
 #: File names of the mission figures, by key of :func:`mission_figures`.
+#: The margins figure, written with the others when the mission has inequality tasks.
+MARGINS_FILE = "fig7_margins.png"
 FIGURE_FILES: dict[str, str] = {
     "fig3_path": "fig3_path.png",
     "fig4_grasper": "fig4_grasper.png",
@@ -644,6 +653,75 @@ def figure_configuration(result: Result) -> Figure:
     return fig
 
 
+def _margin_angular(task: Task) -> list[bool]:
+    """Which margins of an inequality task are angles (shown in deg).
+
+    ``Task.angular`` marks the wrapped angles; joint angles, the tilt and the camera's angle
+    are angles too, not wrapped.
+    """
+    if isinstance(task, JointLimits | Tilt | CameraView):
+        return [True] * len(task.components)
+    return _is_angular(task)
+
+
+def figure_margins(result: Result) -> Figure:
+    """The margin of every inequality task to its bounds over time (one panel per task).
+
+    A margin is the signed distance to the nearest bound (``margin_<task>_<component>``):
+    positive inside the set, 0 on a bound, negative = violated. Each panel shades the violated
+    side and draws the buffer ``b`` (dashed), inside which a row acts. Angles in deg, lengths
+    in m, the manipulability in m^3.
+
+    Args:
+        result: A run whose mission has at least one inequality task.
+
+    Raises:
+        InputError: If the mission has no inequality task.
+    """
+    tasks = [s.task for s in result.mission.tasks if s.task.is_inequality]
+    if not tasks:
+        raise InputError(f"figure_margins: mission {result.mission.name!r} has no inequality task")
+    t = result.log["t"]
+    joint_names = result.mission.robot.joint_names
+    fig = new_figure(8.4, 1.7 * len(tasks) + 0.9)
+    axes = fig.subplots(len(tasks), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, task in zip(axes, tasks, strict=True):
+        flags = _margin_angular(task)
+        bounds = task.bounds
+        assert bounds is not None  # an inequality
+        lower, upper, buffer = bounds
+        unit = "deg" if all(flags) else ("m³" if isinstance(task, Manipulability) else "m")
+        shown = 0
+        for k, (comp, angular) in enumerate(zip(task.components, flags, strict=True)):
+            if not (np.isfinite(lower[k]) or np.isfinite(upper[k])):
+                continue
+            scale = math.degrees(1.0) if angular else 1.0
+            margin = result.log[f"margin_{task.name}_{comp}"] * scale
+            colour = JOINT_COLORS[k % len(JOINT_COLORS)]
+            ax.plot(
+                t, margin, color=colour, linewidth=1.4, label=_component_label(comp, joint_names)
+            )
+            ax.axhline(buffer[k] * scale, color=colour, linestyle="--", linewidth=0.8)
+            shown += 1
+        ax.axhline(0.0, color="#000000", linewidth=0.9)
+        bottom, top = ax.get_ylim()
+        ax.set_ylim(min(bottom, -0.05 * max(abs(top), 1e-9)), top)
+        ax.axhspan(ax.get_ylim()[0], 0.0, color="#c00000", alpha=0.08, linewidth=0)
+        ax.set_ylabel(f"margin ({unit})")
+        low = float(result.summary.get("min_margin", {}).get(task.name, np.nan) or np.nan)
+        title = (
+            f"{task.name}: min margin {low * (math.degrees(1.0) if all(flags) else 1.0):.3g} {unit}"
+        )
+        ax.set_title(title, fontsize=9, loc="left")
+        if shown:
+            ax.legend(loc="upper right", fontsize=7, ncol=min(shown, 4))
+        _time_axis(ax, t)
+    for ax in axes[:-1]:
+        ax.set_xlabel("")
+    fig.suptitle("Margins to the limits (dashed: buffer; below 0: violated)")
+    return fig
+
+
 _FIGURES: dict[str, Callable[[Result], Figure]] = {
     "fig3_path": figure_path,
     "fig4_grasper": figure_grasper,
@@ -671,7 +749,8 @@ def save_mission_figures(result: Result, folder: str | Path) -> list[Path]:
 
     Files: ``fig3_path.png`` (3-D paths, start and end states), ``fig4_grasper.png``
     (grasper position vs time), ``fig5_task_errors.png`` (the four tasks' errors) and
-    ``fig6_configuration.png`` (vehicle position, orientation, joints). Each is written
+    ``fig6_configuration.png`` (vehicle position, orientation, joints); and, when the mission
+    has inequality tasks, ``fig7_margins.png`` (:func:`figure_margins`). Each is written
     atomically.
 
     Args:
@@ -687,6 +766,8 @@ def save_mission_figures(result: Result, folder: str | Path) -> list[Path]:
         for key, build in _FIGURES.items():
             fig = build(result)
             paths.append(save_figure(fig, out / FIGURE_FILES[key]))
+        if any(s.task.is_inequality for s in result.mission.tasks):
+            paths.append(save_figure(figure_margins(result), out / MARGINS_FILE))
     return paths
 
 

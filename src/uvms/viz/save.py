@@ -18,7 +18,7 @@ from uvms.simulation.campaign import CampaignResult
 from uvms.simulation.result import Result
 from uvms.viz.campaign import save_campaign_histogram
 from uvms.viz.figures import save_mission_figures
-from uvms.viz.html import REPLAY_FILE, save_html_replay
+from uvms.viz.html import REPLAY_FILE, save_html_replay, scene_extras_from_mission
 
 __all__ = ["save_campaign", "save_result", "write_campaign", "write_result"]
 
@@ -27,15 +27,16 @@ def write_result(
     result: Result, folder: str | Path, figures: bool = True, html: bool = False
 ) -> None:
     """Write ``log.csv``, ``summary.json`` and, optionally, the figures (fig3..fig6 PNGs) and
-    ``replay.html`` (the interactive replay, :func:`uvms.viz.html.save_html_replay`) into the
-    existing ``folder`` (not atomically)."""
+    ``replay.html`` (the interactive replay, :func:`uvms.viz.html.save_html_replay`, with the
+    mission's seabed, obstacles and camera) into the existing ``folder`` (not atomically)."""
     folder = Path(folder)
     result.log.write_csv(folder / "log.csv")
     (folder / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
     if figures:
         save_mission_figures(result, folder)
     if html:
-        save_html_replay(result, folder / REPLAY_FILE)
+        extras = scene_extras_from_mission(result.mission)
+        save_html_replay(result, folder / REPLAY_FILE, extras=extras)
 
 
 def save_result(

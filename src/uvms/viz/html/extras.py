@@ -1,22 +1,32 @@
 """Scene extras of an HTML replay: the seabed plane, obstacle spheres and the camera's cone.
 
-Missions do not describe these yet; the replay takes them as one explicit, typed argument
-(:class:`SceneExtras`) and draws what it is given. Frames and units follow CONVENTIONS.md:
+The replay takes them as one explicit, typed argument (:class:`SceneExtras`) and draws what it
+is given; :func:`scene_extras_from_mission` reads them from a mission (its ``[seabed]``, its
+``[[obstacles]]`` and its first ``camera_view`` task), as ``uvms run --html`` and
+``uvms compare --html`` do. Frames and units follow CONVENTIONS.md:
 world positions in NED, m; camera pose in the body frame (FRD), m; angles in rad.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from uvms._validation import FloatArray, as_vector, frozen
-from uvms.errors import InputError
+from uvms.errors import InputError, UvmsWarning
+from uvms.tasks import CameraView
 
-__all__ = ["CameraCone", "Obstacle", "SceneExtras"]
+if TYPE_CHECKING:
+    from uvms.simulation.mission import Mission
+
+__all__ = ["CameraCone", "Obstacle", "SceneExtras", "scene_extras_from_mission"]
+
+#: How far off vertical a seabed normal may be and still be drawn as flat (rad).
+FLAT_SEABED_TOL = 1e-9
 
 
 def _positive(value: float, name: str) -> float:
@@ -160,3 +170,63 @@ class SceneExtras:
     def is_empty(self) -> bool:
         """Whether there is nothing to draw."""
         return self.seabed_z_m is None and not self.obstacles and self.camera is None
+
+
+def _camera_of(task: CameraView) -> CameraCone | None:
+    """The cone of a camera_view task: its upper bound as the half-angle, or ``None``."""
+    bounds = task.bounds
+    if bounds is None:
+        return None  # an equality (a target angle) has no field of view to draw
+    half = float(bounds[1][0])
+    if not 0.0 < half < math.pi / 2.0:
+        warnings.warn(
+            UvmsWarning(
+                f"replay: camera_view task {task.name!r} has no upper bound in (0, 90) deg "
+                f"(got {math.degrees(half):g} deg); its cone is not drawn"
+            ),
+            stacklevel=3,
+        )
+        return None
+    return CameraCone(task.camera_in_body, task.axis_in_body, half)
+
+
+def scene_extras_from_mission(mission: Mission) -> SceneExtras:
+    """What the replay draws of ``mission`` besides the robot: seabed, obstacles, camera.
+
+    - the seabed: a flat ``[seabed]`` at its depth (NED z, m). The replay draws flat seabeds
+      only: a tilted plane is left out with a :class:`~uvms.errors.UvmsWarning` naming it;
+    - every ``[[obstacles]]`` sphere (centre in the world frame, m; radius, m);
+    - the first ``camera_view`` task with an upper bound ``alpha`` in (0, pi/2): a cone at
+      ``camera_in_body`` along ``axis_in_body`` (body frame) of half-angle ``alpha`` (rad).
+
+    Args:
+        mission: The mission of the run.
+
+    Returns:
+        The :class:`SceneExtras` (empty when the mission has none of these).
+    """
+    seabed_z: float | None = None
+    if mission.seabed is not None:
+        normal = np.asarray(mission.seabed.normal, dtype=float)
+        if float(np.linalg.norm(normal[:2])) <= FLAT_SEABED_TOL:
+            seabed_z = float(mission.seabed.point_m[2])
+        else:
+            warnings.warn(
+                UvmsWarning(
+                    f"replay: mission {mission.name!r} has a tilted seabed (normal "
+                    f"{normal.round(6).tolist()}); the replay draws flat seabeds only, so it is "
+                    "not drawn"
+                ),
+                stacklevel=2,
+            )
+    camera = None
+    for spec in mission.tasks:
+        if isinstance(spec.task, CameraView):
+            camera = _camera_of(spec.task)
+            if camera is not None:
+                break
+    return SceneExtras(
+        seabed_z_m=seabed_z,
+        obstacles=tuple(Obstacle(o.centre_m, o.radius_m) for o in mission.obstacles),
+        camera=camera,
+    )
