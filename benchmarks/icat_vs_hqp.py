@@ -1,6 +1,6 @@
 """How far iCAT and the pseudo-inverse methods are from the strict hierarchical QP.
 
-Random problems (seeded, printed as Markdown tables for docs/icat-notes.md), four families:
+Random problems (seeded, printed as Markdown tables for docs/control.md), four families:
 
 A. consistent equality stacks, fully active, away from singularities;
 B. conflicting stacks (more rows than DOF), unit-norm rows (so DAQP's row-normalised cost is

@@ -238,7 +238,7 @@ def test_fully_active_level_is_not_disturbed_by_the_levels_below(seed, k):
 
 
 def test_eta_keeps_a_lower_level_out_of_a_partly_active_higher_one():
-    """Two conflicting one-row levels (the same unit row j): closed form of docs/icat-notes.md.
+    """Two conflicting one-row levels (the same unit row j): closed form of docs/control.md.
 
     ``j zeta = a1^2 v1 + W2 (v2 - a1^2 v1)`` with ``W2 = (1-a1)^2 / ((1-a1)^2 + eta a1^2)``.
     """
@@ -352,7 +352,7 @@ def test_closed_loop_joint_limit_settles_inside_without_jumps():
 
     ``sigma += dt zeta_joint``: the joint never reaches the bound, settles at rest inside
     the buffer, and the joint rate changes by little from one step to the next (a switched
-    equality row would jump by ~0.6 rad/s here, see docs/icat-notes.md table E).
+    equality row would jump by ~0.6 rad/s here, see docs/control.md table E).
     """
     n, k_gain, upper, buffer, dt = 10, 1.0, 1.0, 0.2, 0.01
     J = np.zeros((1, n))

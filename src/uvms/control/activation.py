@@ -22,7 +22,7 @@ assignment, ``1 - r(t / T)`` after release), or switch with a step (``T = 0``).
 
 The methods without activations ("paper", "augmented", "classical") take an inequality row
 as an equality only while it is switched on: :func:`row_switch` is that switch, with
-hysteresis inside the buffer (see its docstring and docs/icat-notes.md).
+hysteresis inside the buffer (see its docstring and docs/control.md).
 
 Every function is vectorised (NumPy broadcasting) and returns a float64 (bool for
 :func:`row_switch`) array of the broadcast shape. The compiled twins are in

@@ -18,7 +18,7 @@ The admissible ``s`` form an interval ``[0, s_max]`` (the box is convex and cont
 min_j (lower_j - z_j) / d_j over d_j < 0)``. The budget left for the levels below,
 ``[lower - z_k, upper - z_k]``, shrinks as the levels above use it.
 
-What it keeps (docs/icat-notes.md):
+What it keeps (docs/control.md):
 
 * the limits: ``lower <= zeta_sat <= upper`` (each running total is clipped to the box,
   which removes round-off only, a few ulps);

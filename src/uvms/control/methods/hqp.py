@@ -47,7 +47,7 @@ __all__ = [
 
 #: Default ``rho_soft`` of DAQP: the slack-versus-``||zeta||_W^2`` weight of every level.
 #: Errors against the exact hierarchy scale with it (1e-8 gives ~1e-8 relative); much smaller
-#: values make DAQP's hierarchical solve fail more often (measured: docs/icat-notes.md).
+#: values make DAQP's hierarchical solve fail more often (measured: docs/control.md).
 DEFAULT_REGULARIZATION = 1e-8
 #: When DAQP fails (exit flag not 1 or 2, or a point outside the hard bounds), it is tried
 #: once more with ``regularization * RETRY_FACTOR``.

@@ -2,7 +2,7 @@
 
 E. Simetti, G. Casalino, "A novel practical technique to integrate inequality control
 objectives and task transitions in priority based control", J. Intell. Robot. Syst. 84
-(2016), doi 10.1007/s10846-016-0368-6. Notation and reading: docs/icat-notes.md.
+(2016), doi 10.1007/s10846-016-0368-6. Notation and reading: docs/control.md.
 
 A *level* is ``(J~_k, v_k, a_k)``: the weighted Jacobian ``J~_k = J_k C^{-T}`` (m_k, n)
 (``W = C C^T``, see :mod:`uvms.control.pinv`), the commanded task velocity ``v_k`` (m_k,)
@@ -238,7 +238,7 @@ def icat_increments(
 
     Their in-order sum is ``zeta~``; the system velocity is ``zeta = C^{-T} zeta~``
     (``Metric.from_tilde`` of each increment, then the sum). The recursion is in the module
-    docstring; what it promises and what it does not is in docs/icat-notes.md:
+    docstring; what it promises and what it does not is in docs/control.md:
 
     * the result is continuous (C^1 with the bell rule) in the activations, so a task that
       fades in or out, or an inequality row whose activation ramps, changes ``zeta``
