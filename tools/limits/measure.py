@@ -238,11 +238,10 @@ def _num(value: float | None, unit: str = "") -> str:
 
 
 def _worst(value: float | None, angle: bool) -> str:
+    """The smallest margin over the runs, deg for an angle, m otherwise."""
     if value is None:
         return "-"
-    if value >= 0.0:
-        return "held"
-    return _num(math.degrees(value), " deg") if angle else _num(value, " m")
+    return "min " + (_num(math.degrees(value), " deg") if angle else _num(value, " m"))
 
 
 def _limits_rows(agg: dict[str, Any]) -> list[str]:
@@ -265,9 +264,9 @@ def render(data: dict[str, Any]) -> str:
     )
     lines += [
         "",
-        "**Bundled missions.** Per limit: runs violating it (the most negative margin; `held`: "
-        "never below 0). Interference: the largest growth of a higher task's error caused by "
-        "the pre-grasp joint task (m or rad).",
+        "**Bundled missions.** Per limit: runs violating it (a margin below 0) and the "
+        "smallest margin over the run (negative: the worst violation). Interference: the "
+        "largest growth of a higher task's error caused by the pre-grasp joint task (m or rad).",
         "",
         "| mission | method | reached | joint limit | altitude | pitch | interference |",
         "|---|---|---|---|---|---|---:|",
@@ -286,7 +285,8 @@ def render(data: dict[str, Any]) -> str:
         f"**Randomised campaign** ({camp['runs']} draws around `paper-grasp-limits`, seed "
         f"{camp['seed']}: random start position, yaw and joints, random object, the seabed "
         f'0.3 m below it; "hqp" on the first {camp["hqp_runs"]} draws only). Runs violating '
-        f"each limit (worst margin), runs whose higher tasks' error grew by more than "
+        f"each limit (the smallest margin over all runs), runs whose higher tasks' error "
+        f"grew by more than "
         f"{data['growth_tol']:g} because of the lowest task (largest growth), runs that "
         "reached the object:",
         "",
