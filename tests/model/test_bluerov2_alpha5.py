@@ -231,3 +231,80 @@ def test_bluerov_grasp_mission_reaches_the_object_with_joints_inside_their_limit
     assert np.all(joints >= alpha5.joint_limits[:, 0]) and np.all(
         joints <= alpha5.joint_limits[:, 1]
     )
+
+
+# -- the [dynamics] section ---------------------------------------------------------------------
+
+
+def test_bundled_dynamics_are_von_benzons_table_a1_with_eight_thrusters(alpha5) -> None:
+    d = alpha5.dynamics
+    assert d is not None
+    assert d.vehicle.mass == 13.5 and d.vehicle.volume == 0.0134 and d.gravity == 9.82
+    np.testing.assert_array_equal(np.diag(d.vehicle.inertia_cg), [0.26, 0.23, 0.37])
+    np.testing.assert_array_equal(d.vehicle.added_mass, [6.36, 7.12, 18.68, 0.189, 0.135, 0.222])
+    np.testing.assert_array_equal(d.vehicle.linear_damping, [13.7, 0.0, 33.0, 0.0, 0.8, 0.0])
+    np.testing.assert_array_equal(d.vehicle.quadratic_damping, [141, 217, 190, 1.19, 0.47, 1.5])
+    assert len(d.thrusters) == 8 and d.servos is not None and d.servos.n_joints == 4
+    assert sum(a.mass for a in d.arm_links) == pytest.approx(1.279)
+    assert sum(a.volume for a in d.arm_links) == pytest.approx(0.57e-3, rel=1e-3)
+
+
+def test_robcutt2_has_no_dynamics() -> None:
+    assert load_robot("robcutt2").dynamics is None
+
+
+def test_bundled_arm_part_centres_are_the_urdf_parts_of_the_test_data_in_the_dh_frames(
+    alpha5,
+) -> None:
+    """The robot file's centres (DH frames) and tests/data/bluerov2_dynamics.toml's (URDF chain
+    frames, tests/dynamics/conftest.py) put every part at the same place in frame 0, for any
+    joint angles, to 2 micrometres (the file's rounding and the datasheet-URDF offset)."""
+    import tomllib
+
+    from uvms._config import validate
+    from uvms.dynamics.arm_restoring import link_centres_in_body
+    from uvms.model.chain import Chain
+    from uvms.model.dynamics_params import DynamicsSchema, dynamics_from_schema
+
+    data_file = Path(__file__).resolve().parents[1] / "data" / "bluerov2_dynamics.toml"
+    urdf_parts = dynamics_from_schema(
+        validate(DynamicsSchema, tomllib.loads(data_file.read_text())["dynamics"], None)
+    ).arm_links
+
+    def T(p: tuple[float, float, float], R: np.ndarray | None = None) -> np.ndarray:
+        X = np.eye(4)
+        X[:3, :3] = np.eye(3) if R is None else R
+        X[:3, 3] = p
+        return X
+
+    urdf_chain = Chain(
+        fixed=np.array(
+            [
+                T((0.0, 0.0, 0.014)),
+                T((-0.02, 0.0, 0.033)),
+                T((-0.04, 0.0, -0.1453), rotz(PI)),
+                T((0.02, 0.0, 0.033), rotz(2.09439)),
+                T((0.0, 0.0, 0.09975)),
+            ]
+        ),
+        axes=np.array([[0, 0, 1.0], [0, 1.0, 0], [0, 1.0, 0], [0, 0, -1.0]]),
+        offsets=np.zeros(4),
+    )
+    parts = alpha5.dynamics.arm_links
+    assert [a.name for a in parts] == [a.name for a in urdf_parts]
+    urdf_base_in_frame0 = T((0.0, 0.0, -0.0008))
+    rng = np.random.default_rng(3)
+    for joints in inside_limits(alpha5, rng, 50):
+        ours = link_centres_in_body(
+            np.eye(4),
+            chain_frames(alpha5.arm, joints),
+            np.array([a.frame for a in parts]),
+            np.array([a.centre for a in parts]),
+        )
+        theirs = link_centres_in_body(
+            urdf_base_in_frame0,
+            chain_frames(urdf_chain, joints),
+            np.array([a.frame for a in urdf_parts]),
+            np.array([a.centre for a in urdf_parts]),
+        )
+        np.testing.assert_allclose(ours, theirs, rtol=0, atol=2e-6)

@@ -508,3 +508,42 @@ def test_urdf_errors_name_the_robot_file_key_and_the_urdf_file(tmp_path) -> None
     assert_config_error(info, path, "arm.urdf")
     assert str(tmp_path / "arm.urdf") in str(info.value)
     assert "branches at link 'flange'" in str(info.value)
+
+
+# -- the [dynamics] section ---------------------------------------------------------------------
+
+
+def _with_dynamics(**edits: object) -> dict[str, object]:
+    import tomllib
+    from importlib import resources
+
+    ref = resources.files("uvms") / "data" / "robots" / "bluerov2-heavy-alpha5.toml"
+    data = tomllib.loads(ref.read_text())
+    data["dynamics"].update(edits)
+    return data
+
+
+def test_dynamics_section_is_read_into_robot_dynamics() -> None:
+    robot = robot_from_dict(_with_dynamics(integration_step_s=0.002))
+    assert robot.dynamics is not None and robot.dynamics.integration_step == 0.002
+
+
+def test_dynamics_with_servos_for_another_arm_raises_config_error_naming_the_key() -> None:
+    data = _with_dynamics()
+    data["dynamics"]["servos"]["time_constant_s"] = [0.1] * 3  # type: ignore[index]
+    with pytest.raises(ConfigError, match=r"dynamics\.servos"):
+        robot_from_dict(data, path="r.toml")
+
+
+def test_dynamics_part_on_a_missing_frame_raises_config_error_naming_the_key() -> None:
+    data = _with_dynamics()
+    data["dynamics"]["arm_links"][4]["frame"] = 5  # type: ignore[index]
+    with pytest.raises(ConfigError, match=r"dynamics\.arm_links\[4\]\.frame.*frames 0\.\.4"):
+        robot_from_dict(data, path="r.toml")
+
+
+def test_dynamics_negative_damping_raises_config_error_naming_the_key() -> None:
+    data = _with_dynamics()
+    data["dynamics"]["vehicle"]["linear_damping"][0] = -13.7  # type: ignore[index]
+    with pytest.raises(ConfigError, match=r"dynamics\.vehicle\.linear_damping"):
+        robot_from_dict(data, path="r.toml")

@@ -1,7 +1,9 @@
 """Robot model files (TOML) and URDF files: schema, validation and loading.
 
 A robot file holds the arm (a DH table, or a URDF file's chain), the mount ``BT_0``, an
-optional tool (TCP) transform, joint limits, velocity limits and the vehicle's drawn size.
+optional tool (TCP) transform, joint limits, velocity limits, the vehicle's drawn size and,
+optionally, the parameters of the dynamic model (``[dynamics]``,
+:mod:`uvms.model.dynamics_params`).
 Degrees and millimetres appear only in keys whose name says so (``dh_deg_mm``, ``rpy_deg``);
 every other key is SI (m, rad, s). See ``docs/robot-files.md``.
 """
@@ -18,6 +20,7 @@ from pydantic import AfterValidator, AllowInfNan, Field, Strict, field_validator
 
 from uvms._config import Num, StrictModel, bundled_names, read_named_toml, validate
 from uvms.errors import ConfigError, InputError
+from uvms.model.dynamics_params import DynamicsSchema, dynamics_from_schema
 from uvms.model.robot import DEFAULT_VEHICLE_SIZE_M, Robot
 from uvms.model.rotations import homogeneous, rotation_from_euler
 from uvms.model.urdf import mount_in_body_frame, read_urdf_arm, robot_from_urdf
@@ -124,6 +127,7 @@ class _RobotSchema(StrictModel):
     mount: _PoseSchema = _PoseSchema()
     tool: _PoseSchema = _PoseSchema()
     vehicle: _VehicleSchema = _VehicleSchema()
+    dynamics: DynamicsSchema | None = None
 
 
 def _dh_table(arm: _ArmSchema) -> Any:
@@ -241,6 +245,7 @@ def _build(s: _RobotSchema, path: str | None) -> Robot:
         joint_names=tuple(arm.joint_names or names_default),
         description=s.description,
         vehicle_size=np.array(s.vehicle.size_m, dtype=float),
+        dynamics=None if s.dynamics is None else dynamics_from_schema(s.dynamics, path),
     )
 
 
@@ -257,6 +262,8 @@ def robot_from_dict(data: dict[str, Any], path: str | None = None) -> Robot:
     schema = validate(_RobotSchema, data, path)
     try:
         return _build(schema, path)
+    except ConfigError:
+        raise
     except (ValueError, InputError) as exc:
         text = str(exc)
         key, _, msg = text.partition(": ")

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 from uvms._validation import FloatArray, as_matrix, as_vector, frozen
 from uvms.errors import InputError
 from uvms.model.chain import Chain, chain_frames, chain_from_dh, chain_jacobian, chain_with_tool
+from uvms.model.dynamics_params import DynamicsParams
 from uvms.model.rotations import (
     as_rigid_transform,
     euler_rate_matrix,
@@ -75,6 +76,21 @@ def _positive(value: ArrayLike | None, name: str, size: int) -> FloatArray:
     return arr
 
 
+def _check_dynamics(params: DynamicsParams, n: int) -> None:
+    """Refuse dynamics parameters that do not fit an n-joint arm (servos, arm-part frames)."""
+    if not isinstance(params, DynamicsParams):
+        raise InputError(f"dynamics: expected DynamicsParams, got {type(params).__name__}")
+    got = 0 if params.servos is None else params.servos.n_joints
+    if got != n:
+        raise InputError(f"dynamics.servos: expected one servo per joint ({n}), got {got}")
+    for i, link in enumerate(params.arm_links):
+        if link.frame > n:
+            raise InputError(
+                f"dynamics.arm_links[{i}].frame: frame {link.frame} does not exist (the arm "
+                f"has frames 0..{n})"
+            )
+
+
 @dataclass(frozen=True, eq=False)
 class Robot:
     """A UVMS: a 6-DOF vehicle carrying an n-joint revolute arm.
@@ -105,6 +121,9 @@ class Robot:
         description: Free text (e.g. the assumptions behind the data).
         vehicle_size: (3,) read-only box drawn for the vehicle: length (body x), width (body y),
             height (body z), m. Drawing only; the kinematics never read it.
+        dynamics: The physical parameters of the dynamic model (the robot file's
+            ``[dynamics]`` section, :mod:`uvms.model.dynamics_params`), or ``None`` for a robot
+            that only runs kinematically (``[simulation] model = "dynamic"`` refuses it).
 
     Raises:
         InputError: On a missing or doubled arm (``dh`` and ``chain``), wrong shapes, NaN, a
@@ -122,6 +141,7 @@ class Robot:
     chain: Chain | None = None
     tool: FloatArray = field(default_factory=lambda: np.eye(4))
     vehicle_size: FloatArray = field(default_factory=lambda: np.array(DEFAULT_VEHICLE_SIZE_M))
+    dynamics: DynamicsParams | None = None
 
     def __post_init__(self) -> None:
         if (self.dh is None) == (self.chain is None):
@@ -160,6 +180,8 @@ class Robot:
         object.__setattr__(self, "vehicle_velocity_limits", frozen(vvl))
         object.__setattr__(self, "joint_names", names)
         object.__setattr__(self, "vehicle_size", frozen(size))
+        if self.dynamics is not None:
+            _check_dynamics(self.dynamics, n)
 
     # -- sizes ---------------------------------------------------------------------------
     @property
