@@ -52,6 +52,34 @@ def paper(duration_s: float = 0.6, **edits: Any) -> dict[str, Any]:
     return data
 
 
+def bluerov_dynamic(duration_s: float = 0.3, **simulation: Any) -> dict[str, Any]:
+    """The bundled bluerov-grasp mission under the dynamic model, shortened (``simulation``:
+    keys of its ``[simulation]`` table besides ``model``)."""
+    ref = resources.files("uvms") / "data" / "missions" / "bluerov-grasp.toml"
+    data = tomllib.loads(ref.read_text())
+    data["duration_s"] = duration_s
+    data["simulation"] = {"model": "dynamic", **copy.deepcopy(simulation)}
+    return data
+
+
+def _controller(**keys: Any) -> dict[str, Any]:
+    return {
+        "kp_1_s": [6.0, 5.0, 7.0, 4.0, 4.0, 5.0],
+        "ki_1_s2": [9.0, 8.0, 10.0, 5.0, 5.0, 6.0],
+    } | (keys)
+
+
+def _dynamic_in_a_current() -> dict[str, Any]:
+    data = bluerov_dynamic(0.4)
+    data["disturbances"] = {
+        "current_m_s": [0.2, -0.1, 0.05],
+        "current_variation": {"amplitude_m_s": [0.1, 0.0, 0.02], "period_s": 0.3},
+        "noise_q": {"position_m": 0.01, "angle_deg": 0.5, "joint_deg": 0.5},
+        "seed": 3,
+    }
+    return data
+
+
 def assert_runs_agree(mission: Mission) -> None:
     """Both backends on ``mission``: logs to LOG_TOL, summaries equal (floats to LOG_TOL).
 
@@ -478,6 +506,35 @@ VARIATIONS: dict[str, Edit] = {
     ],
     "disturbances.stuck_joint.joint": lambda: [
         paper(disturbances={"stuck_joint": {"joint": j}}) for j in (1, 2)
+    ],
+    "simulation.model": lambda: [
+        bluerov_dynamic(),
+        _dynamic_in_a_current(),
+        bluerov_dynamic(0.2, integration_step_s=0.01),
+    ],
+    "simulation.integration_step_s": lambda: [bluerov_dynamic(integration_step_s=0.0025)],
+    "simulation.velocity_controller.kp_1_s": lambda: [
+        bluerov_dynamic(velocity_controller=_controller(kp_1_s=[30.0, 1.0, 2.0, 3.0, 40.0, 0.0]))
+    ],
+    "simulation.velocity_controller.ki_1_s2": lambda: [
+        bluerov_dynamic(velocity_controller=_controller(ki_1_s2=[0.0, 50.0, 1.0, 2.0, 3.0, 4.0]))
+    ],
+    "simulation.velocity_controller.integrator_limit": lambda: [
+        bluerov_dynamic(
+            velocity_controller=_controller(integrator_limit=[1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3])
+        )
+    ],
+    "simulation.velocity_controller.feedforward_coriolis": lambda: [
+        bluerov_dynamic(velocity_controller=_controller(feedforward_coriolis=False))
+    ],
+    "simulation.velocity_controller.feedforward_damping": lambda: [
+        bluerov_dynamic(velocity_controller=_controller(feedforward_damping=False))
+    ],
+    "simulation.velocity_controller.feedforward_restoring": lambda: [
+        bluerov_dynamic(velocity_controller=_controller(feedforward_restoring=False))
+    ],
+    "simulation.velocity_controller.feedforward_at": lambda: [
+        bluerov_dynamic(velocity_controller=_controller(feedforward_at="measured"))
     ],
     "disturbances.stuck_joint.from_s": lambda: [
         paper(disturbances={"stuck_joint": {"joint": 2, "from_s": 0.2}})

@@ -506,3 +506,78 @@ def test_a_bundled_name_with_a_suffix_is_a_path_and_the_message_says_so(tmp_path
     data["robot"] = "robcut2"
     with pytest.raises(ConfigError, match=r"unknown robot 'robcut2'.*robcutt2"):
         mission_from_dict(data, path=str(tmp_path / "m.toml"))
+
+
+# -- [simulation]: the kinematic or the dynamic model --------------------------------------------
+
+
+def _bluerov_dict() -> dict[str, Any]:
+    ref = resources.files("uvms") / "data" / "missions" / "bluerov-grasp.toml"
+    return tomllib.loads(ref.read_text())
+
+
+def test_the_model_is_kinematic_by_default() -> None:
+    m = mission_from_dict(_bluerov_dict())
+    assert m.model == "kinematic" and m.velocity_gains is None and m.n_inner == 0
+
+
+def test_a_dynamic_mission_reads_its_inner_step_and_controller_gains() -> None:
+    data = _bluerov_dict()
+    data["simulation"] = {
+        "model": "dynamic",
+        "integration_step_s": 0.004,
+        "velocity_controller": {"kp_1_s": [1, 2, 3, 4, 5, 6], "ki_1_s2": [0] * 6},
+    }
+    m = mission_from_dict(data)
+    assert m.model == "dynamic" and m.integration_step == 0.004 and m.n_inner == 3
+    assert m.velocity_gains is not None
+    np.testing.assert_array_equal(m.velocity_gains.kp, [1, 2, 3, 4, 5, 6])
+
+
+def test_a_dynamic_mission_without_settings_takes_the_robot_step_and_default_gains() -> None:
+    data = _bluerov_dict()
+    data["simulation"] = {"model": "dynamic"}
+    m = mission_from_dict(data)
+    assert m.integration_step == 0.001 and m.n_inner == 10
+    assert m.velocity_gains is not None
+    np.testing.assert_array_equal(m.velocity_gains.kp, np.full(6, 8.0))
+    np.testing.assert_array_equal(m.velocity_gains.ki, np.full(6, 16.0))
+
+
+def test_a_robot_without_dynamics_refuses_the_dynamic_model_in_one_line_naming_the_key() -> None:
+    data = _paper_dict()
+    data["simulation"] = {"model": "dynamic"}
+    with pytest.raises(ConfigError) as info:
+        mission_from_dict(data, path="m.toml")
+    assert info.value.key == "simulation.model"
+    assert "robcutt2" in str(info.value) and "\n" not in str(info.value)
+    with pytest.raises(uvms.InputError, match=r"simulation\.model.*robcutt2"):
+        uvms.load_mission("paper-grasp").with_model("dynamic")
+
+
+@pytest.mark.parametrize("key", ["integration_step_s", "velocity_controller"])
+def test_dynamic_settings_on_a_kinematic_mission_are_a_key_error(key: str) -> None:
+    data = _bluerov_dict()
+    value: Any = 0.001 if key == "integration_step_s" else {"kp_1_s": [1] * 6, "ki_1_s2": [1] * 6}
+    data["simulation"] = {key: value}
+    with pytest.raises(ConfigError, match="applies to model = 'dynamic'") as info:
+        mission_from_dict(data, path="m.toml")
+    assert info.value.key is not None and info.value.key.startswith("simulation")
+
+
+def test_a_stuck_joint_under_the_dynamic_model_is_refused_by_name() -> None:
+    data = _bluerov_dict()
+    data["simulation"] = {"model": "dynamic"}
+    data["disturbances"] = {"stuck_joint": {"joint": 1}}
+    with pytest.raises(uvms.UnsupportedError, match="stuck_joint"):
+        mission_from_dict(data)
+
+
+def test_with_model_switches_both_ways() -> None:
+    kin = uvms.load_mission("bluerov-grasp")
+    dyn = kin.with_model("dynamic")
+    assert dyn.model == "dynamic" and dyn.n_inner == 10
+    back = dyn.with_model("kinematic")
+    assert back.model == "kinematic" and back.velocity_gains is None
+    with pytest.raises(uvms.InputError, match="model"):
+        kin.with_model("hydro")

@@ -1,4 +1,9 @@
-"""``uvms compare [MISSION]``: run one mission under every priority method, side by side."""
+"""``uvms compare [MISSION]``: run one mission under every priority method, side by side.
+
+With ``--model kinematic,dynamic`` it runs the mission once per simulation model instead (its
+own method), and adds ``tracking.png``: the dynamic run's commanded against actual velocities
+(:func:`uvms.viz.tracking.tracking_figure`).
+"""
 
 from __future__ import annotations
 
@@ -15,8 +20,9 @@ from uvms.cli.main import default_folder
 from uvms.cli.run_cmd import check_log_memory
 from uvms.control.engines import BACKENDS
 from uvms.control.priority import METHODS
+from uvms.errors import InputError
 from uvms.io.atomic import OutputFolder
-from uvms.simulation.mission import LONG_MISSION_STEPS, load_mission
+from uvms.simulation.mission import LONG_MISSION_STEPS, MODELS, load_mission
 from uvms.simulation.result import Result
 from uvms.simulation.simulate import simulate
 
@@ -33,17 +39,46 @@ COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
-def comparison_rows(results: dict[str, Result]) -> list[dict[str, Any]]:
-    """One row of comparison numbers per method."""
+#: The columns of ``--model``: the run's model first, the dynamic model's numbers last.
+MODEL_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("model", "model"),
+    *COLUMNS[1:-2],
+    ("max_thrust_fraction", "max thrust / limit"),
+    ("velocity_tracking_rms", "velocity tracking RMS"),
+    COLUMNS[-1],
+)
+
+
+def comparison_rows(
+    results: dict[str, Result], columns: tuple[tuple[str, str], ...] = COLUMNS
+) -> list[dict[str, Any]]:
+    """One row of comparison numbers per run (its label in the first column)."""
     rows = []
-    for method, result in results.items():
+    first = columns[0][0]
+    for label, result in results.items():
         s = result.summary
         joint = s.get("final_joint_error_deg")
-        row = {k: s.get(k) for k, _ in COLUMNS}
-        row["method"] = method
+        row = {k: s.get(k) for k, _ in columns}
+        row[first] = label
         row["max_final_joint_error_deg"] = None if joint is None else float(np.max(np.abs(joint)))
         rows.append(row)
     return rows
+
+
+def parse_models(text: str) -> list[str]:
+    """The models of ``--model`` (comma-separated, each once).
+
+    Raises:
+        InputError: An unknown or repeated model.
+    """
+    models = [m.strip() for m in text.split(",") if m.strip()]
+    bad = [m for m in models if m not in MODELS]
+    if bad or not models or len(set(models)) != len(models):
+        raise InputError(
+            f"--model: expected distinct models among {', '.join(MODELS)} separated by commas, "
+            f"got {text!r}"
+        )
+    return models
 
 
 def _fmt(value: Any) -> str:
@@ -54,11 +89,13 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
-def markdown_table(rows: list[dict[str, Any]]) -> str:
+def markdown_table(
+    rows: list[dict[str, Any]], columns: tuple[tuple[str, str], ...] = COLUMNS
+) -> str:
     """The comparison as a markdown table."""
-    head = "| " + " | ".join(title for _, title in COLUMNS) + " |"
-    rule = "|" + "|".join("---" for _ in COLUMNS) + "|"
-    body = ["| " + " | ".join(_fmt(r[k]) for k, _ in COLUMNS) + " |" for r in rows]
+    head = "| " + " | ".join(title for _, title in columns) + " |"
+    rule = "|" + "|".join("---" for _ in columns) + "|"
+    body = ["| " + " | ".join(_fmt(r[k]) for k, _ in columns) + " |" for r in rows]
     return "\n".join([head, rule, *body]) + "\n"
 
 
@@ -91,29 +128,61 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
     default=False,
     help="Also write compare.html: the methods side by side in one interactive 3-D replay.",
 )
-def compare(mission: str, out: Path | None, allow_long: bool, backend: str, html: bool) -> None:
+@click.option(
+    "--model",
+    "models",
+    default=None,
+    metavar="MODELS",
+    help="Compare simulation models instead of methods, e.g. kinematic,dynamic (the robot "
+    "needs a [dynamics] section); adds tracking.png (commanded and actual velocities).",
+)
+def compare(
+    mission: str,
+    out: Path | None,
+    allow_long: bool,
+    backend: str,
+    html: bool,
+    models: str | None,
+) -> None:
     """Run MISSION under each priority method; write compare.md, compare.csv, compare.png.
 
-    With --html, also compare.html (one offline file: the runs ghosted on one timeline). The
-    output folder is checked before the first run and replaced as a whole at the end.
+    With --model kinematic,dynamic, run it once per simulation model instead and also write
+    tracking.png. With --html, also compare.html (one offline file: the runs ghosted on one
+    timeline). The output folder is checked before the first run and replaced as a whole at
+    the end.
     """
     m = load_mission(mission, allow_long=allow_long)
-    check_log_memory(m, copies=len(METHODS), hint="use uvms run --stream per method")
+    chosen = None if models is None else parse_models(models)
+    missions = (
+        {method: m for method in METHODS}
+        if chosen is None
+        else {model: m.with_model(model) for model in chosen}
+    )
+    columns = COLUMNS if chosen is None else MODEL_COLUMNS
+    what = "priority methods" if chosen is None else "simulation models"
+    check_log_memory(m, copies=len(missions), hint="use uvms run --stream per run")
     folder = out if out is not None else default_folder(m.name, "-compare")
     with OutputFolder(folder, "compare") as tmp:  # checked before the runs
         ensure_compiled(backend)
-        results = {method: simulate(m, method=method, backend=backend) for method in METHODS}
-        rows = comparison_rows(results)
-        table = markdown_table(rows)
-        (tmp / "compare.md").write_text(f"# {m.name}: priority methods compared\n\n{table}")
+        if chosen is None:
+            results = {method: simulate(m, method=method, backend=backend) for method in METHODS}
+        else:
+            results = {label: simulate(mm, backend=backend) for label, mm in missions.items()}
+        rows = comparison_rows(results, columns)
+        table = markdown_table(rows, columns)
+        (tmp / "compare.md").write_text(f"# {m.name}: {what} compared\n\n{table}")
         buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=[k for k, _ in COLUMNS])
+        writer = csv.DictWriter(buf, fieldnames=[k for k, _ in columns])
         writer.writeheader()
         writer.writerows(rows)
         (tmp / "compare.csv").write_text(buf.getvalue())
         from uvms.viz.figures import compare_figure
 
         compare_figure(results, tmp / "compare.png")
+        if chosen is not None and "dynamic" in results:
+            from uvms.viz.tracking import tracking_figure
+
+            tracking_figure(results["dynamic"], tmp / "tracking.png", results.get("kinematic"))
         if html:
             from uvms.viz.html import save_html_comparison
 

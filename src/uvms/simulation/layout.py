@@ -16,7 +16,12 @@ else. ``log.csv`` columns, in order:
   assigned);
 - ``cmd_u .. cmd_dtheta_n``: zeta as the priority solve asked for it, before any limit;
 - ``saturation``: the uniform scale the velocity limits applied to it (1 = none);
-- ``object_x, object_y, object_z`` (only when the object moves): the object (m).
+- ``object_x, object_y, object_z`` (only when the object moves): the object (m);
+- under the dynamic model only (``[simulation] model = "dynamic"``): ``actual_u ..
+  actual_dtheta_n``, the velocity the dynamic system has (``zeta`` is then its command, the
+  low-level controllers' reference); ``thrust_1 .. thrust_<k>``, each thruster's thrust (N,
+  > 0 along its forward direction) at the row's state under the row's command; and
+  ``tracking_error``, ``|zeta - actual|`` (2-norm, m/s and rad/s together).
 """
 
 from __future__ import annotations
@@ -57,11 +62,19 @@ class LogLayout:
     task_dims: tuple[int, ...]
     moving_object: bool
     task_inequality: tuple[bool, ...] = ()
+    n_thrusters: int = 0
     _index: dict[str, int] = field(default_factory=dict, repr=False)
 
     @classmethod
-    def of(cls, robot: Robot, tasks: Sequence[Task], moving_object: bool = False) -> LogLayout:
-        """The layout of a run of ``tasks`` on ``robot``."""
+    def of(
+        cls,
+        robot: Robot,
+        tasks: Sequence[Task],
+        moving_object: bool = False,
+        n_thrusters: int = 0,
+    ) -> LogLayout:
+        """The layout of a run of ``tasks`` on ``robot`` (``n_thrusters`` > 0: a dynamic run,
+        with the dynamic columns)."""
         n = robot.n_joints
         cols = ["t", *Q_VEHICLE, *(f"theta_{i + 1}" for i in range(n))]
         zeta = [*ZETA_VEHICLE, *(f"dtheta_{i + 1}" for i in range(n))]
@@ -76,6 +89,10 @@ class LogLayout:
         cols.append("saturation")
         if moving_object:
             cols += ["object_x", "object_y", "object_z"]
+        if n_thrusters > 0:
+            cols += [f"actual_{c}" for c in zeta]
+            cols += [f"thrust_{k + 1}" for k in range(n_thrusters)]
+            cols.append("tracking_error")
         layout = cls(
             columns=tuple(cols),
             n_joints=n,
@@ -83,6 +100,7 @@ class LogLayout:
             task_dims=tuple(t.dim for t in tasks),
             moving_object=moving_object,
             task_inequality=tuple(t.is_inequality for t in tasks),
+            n_thrusters=n_thrusters,
         )
         layout._index.update({c: i for i, c in enumerate(cols)})
         return layout
@@ -158,6 +176,32 @@ class LogLayout:
         if not self.moving_object:
             return None
         return slice(self.saturation + 1, self.saturation + 4)
+
+    @property
+    def dynamic(self) -> bool:
+        """Whether the log has the dynamic model's columns."""
+        return self.n_thrusters > 0
+
+    @property
+    def actual(self) -> slice | None:
+        """Columns of the dynamic system's actual zeta, or ``None`` (kinematic)."""
+        if not self.dynamic:
+            return None
+        start = self.width - self.dof - self.n_thrusters - 1
+        return slice(start, start + self.dof)
+
+    @property
+    def thrust(self) -> slice | None:
+        """Columns of the thrusts, or ``None`` (kinematic)."""
+        if not self.dynamic:
+            return None
+        start = self.width - self.n_thrusters - 1
+        return slice(start, start + self.n_thrusters)
+
+    @property
+    def tracking_error(self) -> int | None:
+        """Column of the velocity-tracking error, or ``None`` (kinematic)."""
+        return self.width - 1 if self.dynamic else None
 
     def offsets(self) -> NDArray[np.int64]:
         """The layout as ints for compiled writers: ``[q, zeta, grasper, command, saturation,

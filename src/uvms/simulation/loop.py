@@ -16,7 +16,9 @@ compiled backend implements the same runner protocol (:class:`Runner`) step for 
 4. scale zeta uniformly into the velocity limits and clip joint rates at the position limits
    (the command before both is logged too); a stuck joint's rate is set to zero;
 5. log, then integrate one step on SE(3) x R^n (exact exponential map), plus the drift of the
-   ocean current if any.
+   ocean current if any; under the dynamic model (``[simulation] model = "dynamic"``) zeta
+   is instead the command of the robot's dynamics, one control step of them
+   (:mod:`uvms.simulation.dynamic`), the current acting hydrodynamically.
 
 A representation singularity met on the way (pitch at +-90 deg) or a non-finite velocity ends
 the run early: the log stops there and the summary says why.
@@ -36,6 +38,7 @@ from uvms.control.saturation import saturate_levels
 from uvms.errors import SingularityError
 from uvms.model.rotations import euler_from_rotation, rotation_from_euler
 from uvms.model.state import State
+from uvms.simulation.dynamic import DynamicPlant
 from uvms.simulation.integrate import clamp_joint_rates, drift, saturate, se3_step
 from uvms.simulation.layout import LogLayout
 from uvms.simulation.mission import Mission
@@ -46,8 +49,12 @@ __all__ = ["ReferenceRunner", "Runner", "layout_of"]
 
 def layout_of(mission: Mission) -> LogLayout:
     """The log layout of a mission's run."""
+    dyn = mission.robot.dynamics
     return LogLayout.of(
-        mission.robot, [s.task for s in mission.tasks], mission.object_velocity is not None
+        mission.robot,
+        [s.task for s in mission.tasks],
+        mission.object_velocity is not None,
+        len(dyn.thrusters) if mission.model == "dynamic" and dyn is not None else 0,
     )
 
 
@@ -106,6 +113,7 @@ class ReferenceRunner:
         self._stopped = False
         self.info = RunInfo(backend=self.backend, activated_at=[None] * len(mission.tasks))
         self.info.wall = 0.0
+        self._plant = DynamicPlant(mission) if mission.model == "dynamic" else None
 
     @property
     def done(self) -> bool:
@@ -204,11 +212,17 @@ class ReferenceRunner:
         row[lay.saturation] = scale
         if lay.object is not None:
             row[lay.object] = obj
+        if self._plant is not None:
+            current = dist.current_at(t) if dist is not None else np.zeros(3)
+            self._plant.write_row(row, lay, zeta, current)
         self._k += 1
         if not np.all(np.isfinite(zeta)):
             self._stop(t, f"non-finite velocity zeta at t = {t:.4g} s")
             return True
-        if k < self._steps:
+        if k < self._steps and self._plant is not None:
+            current = dist.current_at(t) if dist is not None else np.zeros(3)
+            self._p, self._R, self._joints = self._plant.advance(zeta, current)
+        elif k < self._steps:
             self._p, self._R = se3_step(self._p, self._R, zeta[:6], m.dt)
             if dist is not None and dist.has_current:
                 self._p = drift(self._p, dist.current_at(t), m.dt)

@@ -38,7 +38,20 @@ from uvms._config import (
 from uvms._validation import FloatArray, as_vector, frozen
 from uvms.control.damping import DAMPING_NAMES, DampingRule, resolve_damping
 from uvms.control.priority import METHODS
-from uvms.errors import ConfigError, ControlError, InputError, UvmsError, UvmsWarning
+from uvms.dynamics.integrate import inner_steps
+from uvms.dynamics.velocity_controller import (
+    VelocityControllerSchema,
+    VelocityGains,
+    gains_from_schema,
+)
+from uvms.errors import (
+    ConfigError,
+    ControlError,
+    InputError,
+    UnsupportedError,
+    UvmsError,
+    UvmsWarning,
+)
 from uvms.model.environment import Seabed, Sphere
 from uvms.model.loader import load_robot
 from uvms.model.robot import Robot
@@ -55,8 +68,10 @@ from uvms.tasks import TASK_TYPES, Task
 from uvms.tasks.file_keys import TaskContext
 
 __all__ = [
+    "DEFAULT_VELOCITY_BANDWIDTH",
     "LONG_MISSION_STEPS",
     "MAX_STEPS",
+    "MODELS",
     "REFERENCE_STEPS_PER_S",
     "Mission",
     "TaskSpec",
@@ -91,6 +106,12 @@ MIN_WEIGHT, MAX_WEIGHT = 1e-9, 1e9
 #: ratios s / epsilon overflow for ordinary singular values.
 MIN_DAMPING, MAX_DAMPING = 1e-9, 1e3
 
+
+#: The simulation models of ``[simulation] model``.
+MODELS = ("kinematic", "dynamic")
+#: The low-level velocity controller when a dynamic mission gives none: every axis's error
+#: follows ``s^2 + 2 w s + w^2`` with ``w`` = this, rad/s (``VelocityGains.uniform``).
+DEFAULT_VELOCITY_BANDWIDTH = 4.0
 
 Seconds = Annotated[Num, Field(ge=0.0, le=MAX_DURATION_S)]
 Speed = Annotated[Num, Field(ge=-MAX_SPEED_M_S, le=MAX_SPEED_M_S)]
@@ -254,6 +275,22 @@ class _ObstacleSchema(StrictModel):
     radius_m: Annotated[Num, Field(gt=0.0, le=MAX_POSITION_M)]
 
 
+class _SimulationSchema(StrictModel):
+    # "kinematic": zeta applied exactly (the paper); "dynamic": the vehicle-manipulator's
+    # dynamics under the kinematic controller (uvms.dynamics, docs/dynamics.md).
+    model: Literal["kinematic", "dynamic"] = "kinematic"
+    integration_step_s: Annotated[Num, Field(gt=0.0, le=MAX_DT_S)] | None = None
+    velocity_controller: VelocityControllerSchema | None = None
+
+    @model_validator(mode="after")
+    def _used(self) -> _SimulationSchema:
+        if self.model == "kinematic":
+            for key in ("integration_step_s", "velocity_controller"):
+                if key in self.model_fields_set:
+                    raise ValueError(f"{key} applies to model = 'dynamic', not 'kinematic'")
+        return self
+
+
 class _MissionSchema(StrictModel):
     name: SafeName
     description: str = ""
@@ -276,6 +313,8 @@ class _MissionSchema(StrictModel):
     disturbances: DisturbancesSchema | None = None
     # Ranges for `uvms campaign`, validated by uvms.simulation.campaign.
     campaign: dict[str, Any] | None = None
+    # The simulation model: kinematic (default) or dynamic, its inner step and controller.
+    simulation: _SimulationSchema = _SimulationSchema()
 
     # Field validators (not one model validator) so that the error names the key.
     @field_validator("dt_s")
@@ -344,6 +383,13 @@ class Mission:
             then the joint rates clipped at the ranges: uvms 0.1's rule).
         seabed: The seabed plane the tasks refer to (altitude), or ``None``; for the replay.
         obstacles: The spherical obstacles the tasks refer to (obstacle_distance).
+        model: ``"kinematic"`` (default: zeta applied exactly) or ``"dynamic"`` (zeta is the
+            command of the robot's dynamic model, :mod:`uvms.dynamics`; the robot needs
+            ``dynamics``).
+        velocity_gains: The dynamic model's low-level velocity controller (``None``: the
+            default, :data:`DEFAULT_VELOCITY_BANDWIDTH`); dynamic only.
+        integration_step: The dynamics' RK4 step, s (``None``: the robot file's
+            ``dynamics.integration_step_s``); dynamic only.
     """
 
     name: str
@@ -366,8 +412,34 @@ class Mission:
     saturation: Literal["levels", "uniform"] = "levels"
     seabed: Seabed | None = None
     obstacles: tuple[Sphere, ...] = ()
+    model: Literal["kinematic", "dynamic"] = "kinematic"
+    velocity_gains: VelocityGains | None = None
+    integration_step: float | None = None
 
     def __post_init__(self) -> None:
+        if self.model not in MODELS:
+            raise InputError(f"model: expected 'kinematic' or 'dynamic', got {self.model!r}")
+        if self.model == "dynamic":
+            if self.robot.dynamics is None:
+                raise InputError(
+                    f"simulation.model: 'dynamic' needs the robot's [dynamics] section, and "
+                    f"robot {self.robot.name!r} has none (docs/robot-files.md); use 'kinematic'"
+                )
+            if self.velocity_gains is None:
+                gains = VelocityGains.uniform(DEFAULT_VELOCITY_BANDWIDTH)
+                object.__setattr__(self, "velocity_gains", gains)
+            if self.integration_step is None:
+                step = self.robot.dynamics.integration_step
+                object.__setattr__(self, "integration_step", step)
+            if self.disturbances is not None and self.disturbances.stuck_joint is not None:
+                raise UnsupportedError(
+                    "disturbances.stuck_joint: not modelled under model 'dynamic' (a joint "
+                    "servo has no stuck state yet); use model 'kinematic'"
+                )
+        elif self.velocity_gains is not None or self.integration_step is not None:
+            raise InputError(
+                "velocity_gains, integration_step: apply to model 'dynamic', not 'kinematic'"
+            )
         if self.saturation not in ("levels", "uniform"):
             raise InputError(f"saturation: expected 'levels' or 'uniform', got {self.saturation!r}")
         if self.method not in METHODS:
@@ -393,9 +465,32 @@ class Mission:
         """Number of control steps, ``round(duration / dt)``."""
         return round(self.duration / self.dt)
 
+    @property
+    def n_inner(self) -> int:
+        """RK4 steps of the dynamics per control step (``ceil(dt / integration_step)``;
+        0 for a kinematic mission)."""
+        if self.integration_step is None:
+            return 0
+        return inner_steps(self.dt, self.integration_step)
+
     def with_method(self, method: str) -> Mission:
         """A copy of this mission run under another priority scheme."""
         return replace(self, method=method)
+
+    def with_model(self, model: str) -> Mission:
+        """A copy of this mission under another simulation model (``"kinematic"`` drops the
+        dynamic settings; ``"dynamic"`` keeps them, or takes the defaults).
+
+        Raises:
+            InputError: An unknown model, or ``"dynamic"`` on a robot without dynamics.
+        """
+        if model == self.model:
+            return self
+        if model == "kinematic":
+            return replace(self, model="kinematic", velocity_gains=None, integration_step=None)
+        if model == "dynamic":
+            return replace(self, model="dynamic")
+        raise InputError(f"model: expected 'kinematic' or 'dynamic', got {model!r}")
 
 
 def _damping_from(schema: Any) -> DampingRule:
@@ -702,6 +797,19 @@ def mission_from_dict(
             except InputError as exc:
                 key, _, msg = str(exc).partition(": ")
                 raise ConfigError(msg, path=path, key=key) from None
+        sim = m.simulation
+        if sim.model == "dynamic" and robot.dynamics is None:
+            raise ConfigError(
+                f"'dynamic' needs the robot's [dynamics] section, and robot {robot.name!r} has "
+                "none (docs/robot-files.md); use model = 'kinematic'",
+                key="simulation.model",
+            )
+        gains = None
+        if sim.velocity_controller is not None:
+            try:
+                gains = gains_from_schema(sim.velocity_controller)
+            except InputError as exc:
+                raise ConfigError(str(exc), key="simulation.velocity_controller") from None
         columns = len(log_columns(robot, [s.task for s in specs]))
         _check_long(
             steps,
@@ -731,6 +839,9 @@ def mission_from_dict(
             saturation=lim.saturation,
             seabed=context.seabed,
             obstacles=context.obstacles,
+            model=sim.model,
+            velocity_gains=gains,
+            integration_step=sim.integration_step_s,
         )
     except ConfigError as exc:
         if exc.path is None and path is not None:

@@ -3,7 +3,8 @@
 :class:`StreamingSummary` is fed the log's rows chunk by chunk, in bounded memory, whatever
 the chunking; an in-memory run feeds it its whole log as one chunk. Every reduction is a
 maximum, a minimum, a last value or a settle index, computed row-wise the same way, so the
-result does not depend on the chunking.
+result does not depend on the chunking; the one sum (a dynamic run's ``velocity_tracking_rms``)
+adds each chunk's exactly rounded sum, so a different chunking changes it by round-off only.
 """
 
 from __future__ import annotations
@@ -134,6 +135,16 @@ class StreamingSummary:
         self._max_cmd = -math.inf
         self._min_scale = math.inf
         self._finite = True
+        # The dynamic model's reductions (a dynamic layout only).
+        self._max_thrust_fraction = 0.0
+        self._tracking_sq = 0.0
+        dyn = mission.robot.dynamics
+        self._thrust_limits: tuple[FloatArray, FloatArray] | None = None
+        if layout.dynamic and dyn is not None:
+            self._thrust_limits = (
+                np.array([t.max_forward for t in dyn.thrusters]),
+                np.array([t.max_reverse for t in dyn.thrusters]),
+            )
 
     def update(self, chunk: FloatArray) -> None:
         """Account for the next rows (``chunk``, (k, columns))."""
@@ -164,6 +175,12 @@ class StreamingSummary:
         self._last_dist = float(dist[-1])
         self._last = chunk[-1].copy()
         self.rows += chunk.shape[0]
+        thrust, err = lay.thrust, lay.tracking_error
+        if self._thrust_limits is not None and thrust is not None and err is not None:
+            f = chunk[:, thrust]
+            fraction = np.abs(f) / np.where(f > 0.0, *self._thrust_limits)
+            self._max_thrust_fraction = max(self._max_thrust_fraction, float(np.max(fraction)))
+            self._tracking_sq += math.fsum(chunk[:, err] ** 2)
 
     def summary(self, info: RunInfo) -> dict[str, Any]:
         """The summary dict (docs/missions.md lists its keys).
@@ -203,6 +220,10 @@ class StreamingSummary:
         out["max_zeta_norm"] = self._max_zeta
         out["max_command_norm"] = self._max_cmd
         out["min_saturation_scale"] = self._min_scale
+        if self.layout.dynamic:
+            out["model"] = "dynamic"
+            out["max_thrust_fraction"] = self._max_thrust_fraction
+            out["velocity_tracking_rms"] = math.sqrt(self._tracking_sq / self.rows)
         reason = failure_reason(
             self._finite, pos_settle, m.success_tolerance_m, self._last_dist, self._min_dist
         )

@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from uvms._validation import FloatArray
 from uvms.backends.numba._jit import jit
 from uvms.backends.numba.controller import raise_for_status
+from uvms.backends.numba.dynloop import current_at, dynamic_advance, dynamic_row, pack_dynamic
 from uvms.backends.numba.integrate import se3_step
 from uvms.backends.numba.layout import (
     F_LOWER,
@@ -215,8 +216,11 @@ def _level(t, assigned_at, transition_s, release_at):  # type: ignore[no-untyped
 
 
 @jit
-def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no-untyped-def]
+def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w):  # type: ignore[no-untyped-def]
     """Run steps of the mission until ``out`` (rows, width) is full or the run ends.
+
+    ``dyn_*``: the dynamic model (:func:`.dynloop.pack_dynamic`); when ``dyn_i[0]`` is set
+    zeta commands the dynamics instead of being integrated.
 
     Step for step :meth:`uvms.simulation.loop.ReferenceRunner._step` (read q, assign, refer,
     solve, limit, log, integrate). ``noise`` (rows, 6+n): the measurement noise of each step
@@ -288,6 +292,7 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
     o_gdim = ip[IS + I_GRP_DIM]
     o_ang = ip[IS + I_ROW_ANG]
     obj = fview(lw, mi[_LWB + LW_OBJ], 3)
+    dynamic = dyn_i[0] != 0
     rows = out.shape[0]
     written = 0
     while written < rows and si[SI_STOP] == STOP_NONE and si[SI_K] <= steps:
@@ -440,6 +445,12 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
         if lay[LO_OBJ] >= 0:
             for r in range(3):
                 row[lay[LO_OBJ] + r] = obj[r]
+        if dynamic:
+            current_at(
+                mi[MI_DRIFT] != DRIFT_NONE, mi[MI_DRIFT] == DRIFT_VARYING, current, ampl,
+                period, t, dyn_s, n, dyn_p[1],
+            )  # fmt: skip
+            dynamic_row(row, zeta, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w)
         written += 1
         si[SI_K] = k + 1
         finite = True
@@ -449,7 +460,9 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
         if not finite:
             si[SI_STOP] = STOP_NONFINITE
             break
-        if k < steps:
+        if k < steps and dynamic:
+            dynamic_advance(p, R, joints, zeta, dt, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w)
+        elif k < steps:
             se3_step(p, R, zeta, dt, p2, R2)
             for r in range(3):
                 p[r] = p2[r]
@@ -592,6 +605,7 @@ class NumbaRunner:
         self._nt = nt
         self.info = RunInfo(backend=self.backend, activated_at=[None] * nt)
         self.info.wall = 0.0
+        self._dyn = pack_dynamic(mission, self.layout)
 
     def _sf_seg(self, k: int) -> FloatArray:
         """State float segment ``k`` (a view of ``sf``)."""
@@ -627,6 +641,7 @@ class NumbaRunner:
                 self._w,
                 self._iw,
                 self._lw,
+                *self._dyn,
             )
         )
         self.info.wall += time.perf_counter() - wall
