@@ -95,6 +95,53 @@ def test_compare_writes_table_csv_and_figure_for_every_method(tmp_path: Path) ->
         assert f"| {method} |" in table
 
 
+def _short_bluerov(tmp_path: Path, duration: float = 0.5) -> Path:
+    text = (resources.files("uvms") / "data" / "missions" / "bluerov-grasp.toml").read_text()
+    path = tmp_path / "bluerov.toml"
+    path.write_text(text.replace("duration_s = 25.0", f"duration_s = {duration}"))
+    assert tomllib.loads(path.read_text())["duration_s"] == duration
+    return path
+
+
+def test_compare_model_puts_kinematic_and_dynamic_side_by_side_with_a_tracking_figure(
+    tmp_path: Path,
+) -> None:
+    out = tmp_path / "cmp"
+    proc = _uvms(
+        "compare", str(_short_bluerov(tmp_path)), "--model", "kinematic,dynamic", "--out", str(out)
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in out.iterdir()) == [
+        "compare.csv",
+        "compare.md",
+        "compare.png",
+        "tracking.png",
+    ]
+    table = (out / "compare.md").read_text()
+    assert "simulation models compared" in table and "velocity tracking RMS" in table
+    rows = {
+        line.split("|")[1].strip(): line for line in table.splitlines() if line.startswith("| ")
+    }
+    assert set(rows) >= {"kinematic", "dynamic"}
+    assert rows["kinematic"].rstrip().split("|")[-3].strip() == "-"  # no tracking RMS
+    assert rows["dynamic"].rstrip().split("|")[-3].strip() != "-"
+
+
+def test_compare_model_dynamic_on_a_robot_without_dynamics_exits_2_in_one_line(
+    tmp_path: Path,
+) -> None:
+    out = tmp_path / "cmp"
+    proc = _uvms("compare", str(_short_mission(tmp_path)), "--model", "dynamic", "--out", str(out))
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "simulation.model" in proc.stderr
+    assert "robcutt2" in proc.stderr and not out.exists()
+
+
+def test_compare_unknown_model_exits_2_naming_the_option(tmp_path: Path) -> None:
+    proc = _uvms("compare", str(_short_bluerov(tmp_path)), "--model", "kinematic,hydro")
+    assert proc.returncode == 2 and "--model" in proc.stderr and "hydro" in proc.stderr
+
+
 def test_run_stream_writes_the_same_log_as_an_in_memory_run(tmp_path: Path) -> None:
     mission = _short_mission(tmp_path)
     streamed, memory = tmp_path / "streamed", tmp_path / "memory"
