@@ -344,12 +344,14 @@ class Controller:
             SingularityError: An active task needs ``T(Theta)`` at pitch near +-90 deg.
         """
         if self._compiled is not None:
+            qv: FloatArray
+            obj: ArrayLike | None = object_in_world
             if isinstance(q, State):
                 qv, obj = q.q, q.object_in_world
             elif type(q) is np.ndarray and q.dtype == np.float64:
-                qv, obj = q, object_in_world  # the compiled step checks its shape and finiteness
+                qv = q  # the compiled step checks its shape and finiteness
             else:
-                qv, obj = self.robot.check_q(q), object_in_world
+                qv = self.robot.check_q(q)
             # No flags: the compiled step's default (all active) kernel, no array built.
             act = None if active is None else self._activations(active)
             self._activations_stale = True
