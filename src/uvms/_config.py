@@ -49,8 +49,12 @@ Length = Annotated[Num, Field(ge=0.0, le=MAX_POSITION_M)]
 AngleDeg = Annotated[Num, Field(ge=-MAX_ANGLE_DEG, le=MAX_ANGLE_DEG)]
 #: A joint angle, deg.
 JointDeg = Annotated[Num, Field(ge=-MAX_JOINT_DEG, le=MAX_JOINT_DEG)]
-#: A task gain (k1 dimensionless, k2 1/s).
+#: A task gain (k1 dimensionless, k2 1/s, ki 1/s^2).
 Gain = Annotated[Num, Field(ge=0.0, le=MAX_GAIN)]
+#: Largest bound of a task's error integral (task units times s: m s, rad s).
+MAX_INTEGRAL = 1e7
+#: The bound of a task's error integral, > 0 (m s or rad s).
+IntegralLimit = Annotated[Num, Field(gt=0.0, le=MAX_INTEGRAL)]
 
 
 class StrictModel(BaseModel):

@@ -395,6 +395,50 @@ VARIATIONS: dict[str, Edit] = {
     "tasks[].target_deg": lambda: _tasks_with(type="vehicle_attitude", target_deg=[3, -2, 20]),
     "tasks[].k1": lambda: [paper(tasks=[{**t, "k1": 0.3} for t in paper()["tasks"]])],
     "tasks[].k2": lambda: [paper(tasks=[{**t, "k2": 3.0} for t in paper()["tasks"]])],
+    "tasks[].ki": lambda: [
+        # every task of the paper with integral action, under a current (task 4 assigned late:
+        # its integral starts at its assignment); and a rotation task's integral
+        paper(
+            tasks=[{**t, "ki": 2.0} for t in paper()["tasks"]],
+            disturbances={"current_m_s": [0.05, -0.03, 0.02]},
+        ),
+        _tasks_with(type="grasper_orientation", target_deg=[5.0, -3.0, 20.0], ki=1.5)[0],
+        # saturated steps freeze the integral (anti-windup)
+        paper(
+            tasks=[{**t, "ki": 3.0} for t in paper()["tasks"]],
+            limits={"linear_velocity_m_s": [0.05, 0.05, 0.05]},
+            disturbances={"current_m_s": [0.02, 0.0, 0.0]},
+        ),
+    ],
+    "tasks[].integral_limit": lambda: [
+        paper(
+            tasks=[{**t, "ki": 4.0, "integral_limit": 1e-3} for t in paper()["tasks"]],
+            disturbances={"current_m_s": [0.05, -0.03, 0.02]},
+        )
+    ],
+    "control.current_observer.time_constant_s": lambda: [
+        paper(
+            control={"current_observer": {"time_constant_s": 0.2}},
+            disturbances={
+                "seed": 5,
+                "current_m_s": [0.05, -0.03, 0.02],
+                "noise_q": {"position_m": 0.002, "angle_deg": 0.1},
+            },
+        ),
+        paper(
+            control={"current_observer": {"time_constant_s": 1.0}},
+            object={"position_m": [3.0, 2.0, 1.0], "velocity_m_s": [0.1, -0.05, 0.02]},
+            disturbances={"current_m_s": [0.05, -0.03, 0.02]},
+        ),
+        paper(
+            control={"current_observer": {"time_constant_s": 0.3}},
+            limits={"linear_velocity_m_s": [0.06, 0.06, 0.06]},
+            disturbances={
+                "current_m_s": [0.02, 0.0, 0.01],
+                "current_variation": {"amplitude_m_s": [0.02, 0.01, 0.0], "period_s": 0.5},
+            },
+        )
+    ],
     "tasks[].profile.shape": lambda: (
         [paper(tasks=[{**t, "profile": {"shape": "step"}} for t in paper()["tasks"]])]
         + [

@@ -192,6 +192,7 @@ class Controller:
         state: State,
         references: Mapping[str, Reference] | None = None,
         active: Sequence[float] | None = None,
+        integrals: Mapping[str, ArrayLike] | None = None,
     ) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
         """The priority stack ``[(J_i, v_i, a_i)]`` of the tasks at ``state`` (NumPy).
 
@@ -201,6 +202,9 @@ class Controller:
                 listed uses its target and a zero planned rate.
             active: One flag, or activation in [0, 1], per task; a task at 0 is left out.
                 Default: all active.
+            integrals: ``{task name: I}``, the integral of an equality task's error (dim,),
+                task units times s; it adds ``ki I`` to the task's ``v``
+                (:meth:`uvms.tasks.base.Task.set_integral`). A task not listed has none.
 
         Raises:
             ControlError: A reference names no task.
@@ -209,6 +213,7 @@ class Controller:
         alpha = self._activations(active)
         self._check_references(references)
         refs = references or {}
+        sums = integrals or {}
         out = []
         for i, task in enumerate(self.tasks):
             self.last_activations[i] = np.zeros(task.dim)
@@ -220,7 +225,7 @@ class Controller:
             bounds = task.bounds
             if bounds is None:
                 sigma_d, sigma_dot_d = refs.get(task.name, (None, None))
-                J, v = task.command(state, sigma_d, sigma_dot_d)
+                J, v = task.command(state, sigma_d, sigma_dot_d, sums.get(task.name))
                 a = np.full(task.dim, alpha[i])
             else:
                 lo, hi, b = bounds
@@ -241,7 +246,11 @@ class Controller:
         return out
 
     def _hqp_levels(
-        self, state: State, active: Sequence[float] | None, refs: Mapping[str, Reference] | None
+        self,
+        state: State,
+        active: Sequence[float] | None,
+        refs: Mapping[str, Reference] | None,
+        integrals: Mapping[str, ArrayLike] | None = None,
     ) -> list[HqpLevel]:
         alpha = self._activations(active)
         self._check_references(refs)
@@ -253,7 +262,7 @@ class Controller:
             bounds = task.bounds
             if bounds is None:
                 sigma_d, sigma_dot_d = (refs or {}).get(task.name, (None, None))
-                J, v = task.command(state, sigma_d, sigma_dot_d)
+                J, v = task.command(state, sigma_d, sigma_dot_d, (integrals or {}).get(task.name))
                 levels.append(HqpLevel.equality(J, alpha[i] * v))
                 self.last_activations[i] = np.full(task.dim, alpha[i])
             else:
@@ -276,16 +285,17 @@ class Controller:
         active: Sequence[float] | None = None,
         object_in_world: ArrayLike | None = None,
         box: Box | None = None,
+        integrals: Mapping[str, ArrayLike] | None = None,
     ) -> list[FloatArray]:
         """Each task's increment of zeta (system velocity units), highest priority first;
         their in-order sum is the unsaturated zeta (zeros for an inactive task).
 
         For ``"hqp"`` the QP's solution, with ``box`` as hard bounds, is one increment (on
-        the first task); the others are zeros.
+        the first task); the others are zeros. ``integrals``: see :meth:`stack`.
         """
         state = self._state(q, object_in_world)
         if self.method == "hqp":
-            levels = self._hqp_levels(state, active, references)
+            levels = self._hqp_levels(state, active, references, integrals)
             zeta = (
                 hqp_solve(levels, bounds=box, weights=self.weights, n=self.robot.dof)
                 if levels
@@ -296,7 +306,7 @@ class Controller:
                 if self.tasks
                 else [zeta]
             )
-        stack = self.stack(state, references, active)
+        stack = self.stack(state, references, active, integrals)
         if not stack:
             return [np.zeros(self.robot.dof) for _ in self.tasks]
         incs = task_priority_contributions(

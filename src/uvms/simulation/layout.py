@@ -16,7 +16,10 @@ else. ``log.csv`` columns, in order:
   assigned);
 - ``cmd_u .. cmd_dtheta_n``: zeta as the priority solve asked for it, before any limit;
 - ``saturation``: the uniform scale the velocity limits applied to it (1 = none);
-- ``object_x, object_y, object_z`` (only when the object moves): the object (m).
+- ``object_x, object_y, object_z`` (only when the object moves): the object (m);
+- ``current_x, current_y, current_z`` and ``current_est_x, current_est_y, current_est_z``
+  (only with a current observer, :mod:`uvms.simulation.observer`): the true ocean current
+  and its estimate ``c_hat``, world frame (m/s).
 """
 
 from __future__ import annotations
@@ -49,6 +52,8 @@ class LogLayout:
         task_names: The tasks, in priority order.
         task_dims: Their dimensions.
         moving_object: Whether the object's position is logged.
+        task_inequality: Per task, whether it is an inequality (margins, not errors).
+        observer: Whether the current and its estimate are logged.
     """
 
     columns: tuple[str, ...]
@@ -57,11 +62,19 @@ class LogLayout:
     task_dims: tuple[int, ...]
     moving_object: bool
     task_inequality: tuple[bool, ...] = ()
+    observer: bool = False
     _index: dict[str, int] = field(default_factory=dict, repr=False)
 
     @classmethod
-    def of(cls, robot: Robot, tasks: Sequence[Task], moving_object: bool = False) -> LogLayout:
-        """The layout of a run of ``tasks`` on ``robot``."""
+    def of(
+        cls,
+        robot: Robot,
+        tasks: Sequence[Task],
+        moving_object: bool = False,
+        observer: bool = False,
+    ) -> LogLayout:
+        """The layout of a run of ``tasks`` on ``robot`` (``observer``: with a current
+        observer's columns)."""
         n = robot.n_joints
         cols = ["t", *Q_VEHICLE, *(f"theta_{i + 1}" for i in range(n))]
         zeta = [*ZETA_VEHICLE, *(f"dtheta_{i + 1}" for i in range(n))]
@@ -76,6 +89,9 @@ class LogLayout:
         cols.append("saturation")
         if moving_object:
             cols += ["object_x", "object_y", "object_z"]
+        if observer:
+            cols += ["current_x", "current_y", "current_z"]
+            cols += ["current_est_x", "current_est_y", "current_est_z"]
         layout = cls(
             columns=tuple(cols),
             n_joints=n,
@@ -83,6 +99,7 @@ class LogLayout:
             task_dims=tuple(t.dim for t in tasks),
             moving_object=moving_object,
             task_inequality=tuple(t.is_inequality for t in tasks),
+            observer=observer,
         )
         layout._index.update({c: i for i, c in enumerate(cols)})
         return layout
@@ -159,9 +176,24 @@ class LogLayout:
             return None
         return slice(self.saturation + 1, self.saturation + 4)
 
+    @property
+    def current(self) -> slice | None:
+        """Columns of the true current (world frame, m/s), or ``None`` (no observer)."""
+        if not self.observer:
+            return None
+        start = self.saturation + (4 if self.moving_object else 1)
+        return slice(start, start + 3)
+
+    @property
+    def current_estimate(self) -> slice | None:
+        """Columns of the observer's estimate ``c_hat`` (m/s), or ``None`` (no observer)."""
+        cur = self.current
+        return None if cur is None else slice(cur.stop, cur.stop + 3)
+
     def offsets(self) -> NDArray[np.int64]:
         """The layout as ints for compiled writers: ``[q, zeta, grasper, command, saturation,
-        object (-1 if none), width, then task i's error start for each task]``."""
+        object (-1 if none), width, then task i's error start for each task, then the
+        current's start (-1 if no observer)]``."""
         obj = self.object
         head = [
             self.q.start,
@@ -173,4 +205,5 @@ class LogLayout:
             self.width,
         ]
         tasks = [self.task_error(i).start for i in range(len(self.task_dims))]
-        return np.asarray(head + tasks, dtype=np.int64)
+        cur = self.current
+        return np.asarray(head + tasks + [-1 if cur is None else cur.start], dtype=np.int64)

@@ -9,12 +9,15 @@ compiled backend implements the same runner protocol (:class:`Runner`) step for 
    true ``q``;
 2. assign every task whose activation condition now holds (latching), remembering its value
    ``sigma_0`` and the time, the start of its reference profile;
-3. build the stack of active tasks with ``v_i = k1 sigma_dot_d + k2 (sigma_d - sigma)`` and
-   solve it with the mission's priority method (a task whose target is a moving object has
+3. build the stack of active tasks with ``v_i = k1 sigma_dot_d + k2 (sigma_d - sigma)``
+   (``+ ki I_i`` with integral action, :mod:`uvms.simulation.observer`) and solve it
+   with the mission's priority method (a task whose target is a moving object has
    ``sigma_d = sigma_0 + s (p_obj(t) - sigma_0)`` and its exact rate
    ``s_dot (p_obj - sigma_0) + s v_obj``);
 4. scale zeta uniformly into the velocity limits and clip joint rates at the position limits
-   (the command before both is logged too); a stuck joint's rate is set to zero;
+   (the command before both is logged too); a stuck joint's rate is set to zero; with a
+   current observer, add its feed-forward ``-R^T c_hat`` to the vehicle's linear velocity;
+   then advance each task's error integral (frozen while inactive or saturated);
 5. log, then integrate one step on SE(3) x R^n (exact exponential map), plus the drift of the
    ocean current if any.
 
@@ -39,6 +42,7 @@ from uvms.model.state import State
 from uvms.simulation.integrate import clamp_joint_rates, drift, saturate, se3_step
 from uvms.simulation.layout import LogLayout
 from uvms.simulation.mission import Mission
+from uvms.simulation.observer import CurrentObserver, integrate_error
 from uvms.simulation.summary import RunInfo
 
 __all__ = ["ReferenceRunner", "Runner", "layout_of"]
@@ -47,7 +51,10 @@ __all__ = ["ReferenceRunner", "Runner", "layout_of"]
 def layout_of(mission: Mission) -> LogLayout:
     """The log layout of a mission's run."""
     return LogLayout.of(
-        mission.robot, [s.task for s in mission.tasks], mission.object_velocity is not None
+        mission.robot,
+        [s.task for s in mission.tasks],
+        mission.object_velocity is not None,
+        mission.observer_time_constant is not None,
     )
 
 
@@ -102,6 +109,16 @@ class ReferenceRunner:
         self._joints = mission.q0[6:].copy()
         self._active = [False] * len(mission.tasks)
         self._start: list[FloatArray | None] = [None] * len(mission.tasks)
+        #: Per task, the integral of its error (None: no integral action).
+        self._integral: list[FloatArray | None] = [
+            np.zeros(s.task.dim) if s.task.ki != 0.0 else None for s in mission.tasks
+        ]
+        tau = mission.observer_time_constant
+        self._observer = (
+            None
+            if tau is None
+            else CurrentObserver(mission.dt, tau, np.asarray(mission.velocity_limits)[:3])
+        )
         self._k = 0
         self._stopped = False
         self.info = RunInfo(backend=self.backend, activated_at=[None] * len(mission.tasks))
@@ -146,6 +163,9 @@ class ReferenceRunner:
                 self._active[i] = True
                 self._start[i] = task.value(state)
                 self.info.activated_at[i] = t
+                integral = self._integral[i]
+                if integral is not None:
+                    integral[:] = 0.0
             if obj_v is not None and spec.follows_object:
                 target = np.array(task.target)
                 target[:3] = obj
@@ -164,8 +184,15 @@ class ReferenceRunner:
             for i, spec in enumerate(specs)
         ]
         box = self._box()
+        integrals = {
+            spec.task.name: integral
+            for spec, integral in zip(specs, self._integral, strict=True)
+            if integral is not None
+        }
+        if self._observer is not None:
+            self._observer.update(state.position)
         try:
-            parts = self._controller.contributions(state, refs, alpha, box=box)
+            parts = self._controller.contributions(state, refs, alpha, box=box, integrals=integrals)
         except SingularityError as exc:
             if k == 0:
                 raise
@@ -184,6 +211,9 @@ class ReferenceRunner:
                 zeta[6:] = clamp_joint_rates(zeta[6:], self._joints, limits, m.dt)
         if dist is not None and dist.stuck_joint is not None and dist.is_stuck(t):
             zeta[6 + dist.stuck_joint] = 0.0
+        if self._observer is not None:
+            self._observer.feed_forward(zeta, state.R_world_body)
+        self._advance_integrals(state, refs, alpha, scale)
         row[lay.t] = t
         row[lay.q] = q
         row[lay.zeta] = zeta
@@ -204,6 +234,9 @@ class ReferenceRunner:
         row[lay.saturation] = scale
         if lay.object is not None:
             row[lay.object] = obj
+        if lay.current is not None and lay.current_estimate is not None:
+            row[lay.current] = dist.current_at(t) if dist is not None else 0.0
+            row[lay.current_estimate] = self._observer.estimate if self._observer else 0.0
         self._k += 1
         if not np.all(np.isfinite(zeta)):
             self._stop(t, f"non-finite velocity zeta at t = {t:.4g} s")
@@ -214,6 +247,27 @@ class ReferenceRunner:
                 self._p = drift(self._p, dist.current_at(t), m.dt)
             self._joints = self._joints + zeta[6:] * m.dt
         return True
+
+    def _advance_integrals(
+        self,
+        state: State,
+        refs: dict[str, tuple[FloatArray, FloatArray]],
+        alpha: list[float],
+        scale: float,
+    ) -> None:
+        """One step of every task's error integral (anti-windup: frozen while the task's
+        activation is 0 or the command was saturated, ``scale < 1``)."""
+        if scale < 1.0:
+            return
+        for i, spec in enumerate(self.mission.tasks):
+            integral = self._integral[i]
+            if integral is None or alpha[i] == 0.0:
+                continue
+            task = spec.task
+            sigma_d = refs[task.name][0] if task.name in refs else None
+            integral[:] = integrate_error(
+                integral, task.error(state, sigma_d), self.mission.dt, task.integral_limit
+            )
 
     def _box(self) -> tuple[FloatArray, FloatArray]:
         """The velocity box of this step: the limits, and the joint rates that keep the joints

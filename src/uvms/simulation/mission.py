@@ -26,6 +26,7 @@ from uvms._config import (
     AngleDeg,
     Coord,
     Gain,
+    IntegralLimit,
     JointDeg,
     Length,
     Num,
@@ -142,6 +143,10 @@ class _TaskSchema(StrictModel):
     name: SafeName | None = None
     k1: Gain = 1.0
     k2: Gain = 1.0
+    # Integral action (uvms.tasks.base.Task.set_integral): gain 1/s^2 and the bound of each
+    # row's error integral (task units times s); 0 / none by default.
+    ki: Gain = 0.0
+    integral_limit: IntegralLimit | None = None
     profile: _ProfileSchema = _ProfileSchema()
     activation: _ActivationSchema = _ActivationSchema()
 
@@ -151,6 +156,8 @@ class _TaskSchema(StrictModel):
             raise ValueError(
                 f"unknown task type {self.type!r}; expected one of {', '.join(TASK_TYPES)}"
             )
+        if self.integral_limit is not None and self.ki == 0.0:
+            raise ValueError("integral_limit applies to a task with ki > 0")
         return self
 
 
@@ -208,10 +215,17 @@ _DampingTable = Annotated[
 _DAMPING_TAGS = ("none", "exact", "constant", "dls", "bell", "nakamura", "chiaverini")
 
 
+class _CurrentObserverSchema(StrictModel):
+    # The first-order observer's time constant T (uvms.simulation.observer).
+    time_constant_s: Annotated[Num, Field(gt=0.0, le=MAX_DURATION_S)]
+
+
 class _ControlSchema(StrictModel):
     method: str = "paper"
     damping: _DampingTable | str = "bell"
     weights: list[Weight] | None = Field(default=None, description="diagonal of W, one per DOF")
+    # An estimate of the ocean current, fed forward on the vehicle's velocity; none by default.
+    current_observer: _CurrentObserverSchema | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -344,6 +358,8 @@ class Mission:
             then the joint rates clipped at the ranges: uvms 0.1's rule).
         seabed: The seabed plane the tasks refer to (altitude), or ``None``; for the replay.
         obstacles: The spherical obstacles the tasks refer to (obstacle_distance).
+        observer_time_constant: The time constant ``T`` (s) of the current observer
+            (:mod:`uvms.simulation.observer`), or ``None`` (no estimate, no feed-forward).
     """
 
     name: str
@@ -366,8 +382,12 @@ class Mission:
     saturation: Literal["levels", "uniform"] = "levels"
     seabed: Seabed | None = None
     obstacles: tuple[Sphere, ...] = ()
+    observer_time_constant: float | None = None
 
     def __post_init__(self) -> None:
+        tau = self.observer_time_constant
+        if tau is not None and not (math.isfinite(tau) and tau > 0):
+            raise InputError(f"observer_time_constant: expected a time > 0 s, got {tau}")
         if self.saturation not in ("levels", "uniform"):
             raise InputError(f"saturation: expected 'levels' or 'uniform', got {self.saturation!r}")
         if self.method not in METHODS:
@@ -438,6 +458,12 @@ def _task_from(
     try:
         keys = validate(cls.file_keys, own, None)
         task = cls.from_file(keys, context, k1=spec.k1, k2=spec.k2, name=spec.name)
+        if spec.ki != 0.0:
+            limit = math.inf if spec.integral_limit is None else spec.integral_limit
+            try:
+                task.set_integral(spec.ki, limit)
+            except UvmsError as exc:
+                raise ConfigError(str(exc), key="ki") from None
     except ConfigError as exc:
         sub = f"{key}.{exc.key}" if exc.key else key
         msg = exc.bare_message
@@ -445,7 +471,7 @@ def _task_from(
             own_keys = ", ".join(cls.file_keys.model_fields) or "no keys of its own"
             msg = (
                 f"unknown key for a {spec.type} task; it takes {own_keys} (besides type, name, "
-                "k1, k2, profile, activation)"
+                "k1, k2, ki, integral_limit, profile, activation)"
             )
         raise ConfigError(msg, key=sub) from None
     except UvmsError as exc:
@@ -731,6 +757,11 @@ def mission_from_dict(
             saturation=lim.saturation,
             seabed=context.seabed,
             obstacles=context.obstacles,
+            observer_time_constant=(
+                None
+                if m.control.current_observer is None
+                else m.control.current_observer.time_constant_s
+            ),
         )
     except ConfigError as exc:
         if exc.path is None and path is not None:

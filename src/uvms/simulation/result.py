@@ -22,9 +22,11 @@ if TYPE_CHECKING:
 __all__ = ["Log", "Result", "log_columns", "output_writer", "register_writer"]
 
 
-def log_columns(robot: Robot, tasks: Sequence[Task], moving_object: bool = False) -> list[str]:
+def log_columns(
+    robot: Robot, tasks: Sequence[Task], moving_object: bool = False, observer: bool = False
+) -> list[str]:
     """Column names of ``log.csv``: :class:`uvms.simulation.layout.LogLayout` (docs/missions.md)."""
-    return list(LogLayout.of(robot, tasks, moving_object).columns)
+    return list(LogLayout.of(robot, tasks, moving_object, observer).columns)
 
 
 @dataclass(frozen=True, eq=False)

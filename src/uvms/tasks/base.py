@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -76,6 +77,11 @@ class Task(ABC):
     #: ``name``, ``k1``, ``k2``, ``profile`` and ``activation``); the default takes a target
     #: or bounds in degrees.
     file_keys: ClassVar[type[TaskKeys]] = DegKeys
+    #: Integral gain ``ki`` (1/s^2 on the task's units; 0: no integral action); see
+    #: :meth:`set_integral`.
+    ki: float = 0.0
+    #: Bound of each row's error integral, task units times s (m s, rad s); ``inf``: none.
+    integral_limit: float = math.inf
 
     def __init__(
         self,
@@ -100,6 +106,48 @@ class Task(ABC):
         self._bounds: tuple[FloatArray, FloatArray, FloatArray] | None = None
         if lower is not None or upper is not None or buffer is not None:
             self.set_bounds(lower, upper, buffer)
+
+    def set_integral(self, ki: float, integral_limit: float = math.inf) -> None:
+        """Give the task integral action: ``v = k1 sigma_dot_d + k2 sigma_tilde + ki I``.
+
+        ``I`` is each row's integral of the error, ``I = int sigma_tilde dt`` (task units times
+        s), kept by the simulation loop (docs/control.md, "Integral action and a current
+        estimate"): it starts at zero when the task is assigned, is frozen while the task's
+        activation is 0 or the step's command was saturated, and is clamped to
+        ``[-integral_limit, integral_limit]`` row by row.
+
+        Args:
+            ki: Integral gain (1/s^2, >= 0, finite); 0 switches integral action off.
+            integral_limit: Bound ``> 0`` of each row's integral (m s, or rad s on angles);
+                ``inf`` (the default) for none.
+
+        Raises:
+            ControlError: A gain that is not a finite number >= 0, a bound that is not > 0,
+                or ``ki > 0`` on an inequality task (its rows ask nothing inside the set, so
+                an integral there would only wind up).
+        """
+        if isinstance(ki, bool) or not isinstance(ki, int | float | np.floating):
+            raise ControlError(f"{self.name}.ki: expected a number, got {ki!r}")
+        if not np.isfinite(ki) or ki < 0:
+            raise ControlError(f"{self.name}.ki: expected a gain >= 0, got {ki}")
+        if isinstance(integral_limit, bool) or not isinstance(
+            integral_limit, int | float | np.floating
+        ):
+            raise ControlError(
+                f"{self.name}.integral_limit: expected a number, got {integral_limit!r}"
+            )
+        if math.isnan(integral_limit) or integral_limit <= 0:
+            raise ControlError(
+                f"{self.name}.integral_limit: expected a bound > 0 (inf for none), got "
+                f"{integral_limit}"
+            )
+        if ki > 0 and self.is_inequality:
+            raise ControlError(
+                f"{self.name}.ki: integral action applies to equality tasks; this task has "
+                "bounds (an inequality), so use ki = 0"
+            )
+        self.ki = float(ki)
+        self.integral_limit = float(integral_limit)
 
     def set_bounds(
         self, lower: ArrayLike | None, upper: ArrayLike | None, buffer: ArrayLike | None
@@ -285,20 +333,26 @@ class Task(ABC):
         state: State,
         sigma_d: ArrayLike | None = None,
         sigma_dot_d: ArrayLike | None = None,
+        integral: ArrayLike | None = None,
     ) -> tuple[FloatArray, FloatArray]:
         """The pair ``(J, v)`` this task puts on the priority stack.
 
-        ``v = k1 * sigma_dot_d + k2 * (sigma_d - sigma)`` (Algorithm 1).
+        ``v = k1 * sigma_dot_d + k2 * (sigma_d - sigma) + ki * I`` (Algorithm 1, plus the
+        integral term of :meth:`set_integral`).
 
         Args:
             state: The robot's state.
             sigma_d: Desired value at this instant; defaults to :attr:`target`.
             sigma_dot_d: Desired rate (task units per second); defaults to zero.
+            integral: ``I`` (dim,), the integral of the error (task units times s); ``None``
+                for none (no integral term, whatever :attr:`ki`).
         """
         v = self.k2 * self.error(state, sigma_d)
         if sigma_dot_d is not None:
             rate = as_vector(sigma_dot_d, f"{self.name}.sigma_dot_d", self.dim)
             v = v + self.k1 * rate
+        if integral is not None and self.ki != 0.0:
+            v = v + self.ki * as_vector(integral, f"{self.name}.integral", self.dim)
         return self.jacobian(state), v
 
     def __repr__(self) -> str:

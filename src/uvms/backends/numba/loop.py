@@ -50,6 +50,7 @@ from uvms.backends.numba.layout import (
     W_ACTROW,
     W_GRASPER,
     W_INCS,
+    W_R,
     W_RG,
     W_SIGMA,
     WS,
@@ -70,6 +71,7 @@ from uvms.backends.numba.views import fview, fview2, iview
 from uvms.control.damping import DEFAULT_RTOL
 from uvms.simulation.loop import layout_of
 from uvms.simulation.mission import Mission
+from uvms.simulation.observer import observer_gain
 from uvms.simulation.summary import RunInfo
 
 __all__ = ["NumbaRunner", "run_chunk"]
@@ -122,7 +124,10 @@ MF_PERIOD = 9
 MF_STUCK_FROM = 10
 MF_TRANS = 11  # (nt,) transition times, s
 MF_RELEASE = 12  # (nt,) release times, s (NaN: never)
-MF_COUNT = 13
+MF_KI = 13  # (mt,) each row's integral gain ki (0: none)
+MF_ILIM = 14  # (mt,) each row's integral bound (inf: none)
+MF_OBS = 15  # (1,) the current observer's step gain 1 - exp(-dt/T) (0: no observer)
+MF_COUNT = 16
 # int segments of mi (offsets at mi[MI_SCALARS + MF_COUNT + k])
 MI_ACT = 0
 MI_PROF = 1
@@ -136,7 +141,9 @@ SF_JOINTS = 2
 SF_START = 3
 SF_ACTIVATED = 4
 SF_ABORT_PITCH = 5
-SF_COUNT = 6
+SF_INT = 6  # (mt,) each row's error integral
+SF_OBS = 7  # (9,) the observer: c_hat, the last measured position, the last commanded velocity
+SF_COUNT = 8
 SI_K = 0
 SI_STOP = 1
 SI_ACTIVE = 2
@@ -161,7 +168,9 @@ LW_OBJ = 15
 LW_BOXLO = 16
 LW_BOXHI = 17
 LW_SCALES = 18
-LW_COUNT = 19
+LW_BIAS = 19  # (mt,) the integral term ki I of each row
+LW_EI = 20  # (mt,) the error the integral takes
+LW_COUNT = 21
 
 _FB = MI_SCALARS
 _IB = MI_SCALARS + MF_COUNT
@@ -215,6 +224,76 @@ def _level(t, assigned_at, transition_s, release_at):  # type: ignore[no-untyped
 
 
 @jit
+def _integral_bias(integ, kir, bias):  # type: ignore[no-untyped-def]
+    """``bias = ki I`` row by row (:mod:`uvms.simulation.observer`)."""
+    for r in range(integ.shape[0]):
+        bias[r] = kir[r] * integ[r]
+
+
+@jit
+def _advance_integrals(sd, act, scale, dt, fp, ip, w, kir, ilim, integ, ei, scratch):  # type: ignore[no-untyped-def]
+    """One step of the error integrals after the solve (:func:`uvms.simulation.observer.
+    integrate_error`): frozen on the rows of a task at activation 0 and on every row when the
+    step was saturated (``scale < 1``); ``e`` is the error the controller used."""
+    if scale < 1.0:
+        return
+    nt = ip[H_NT]
+    mt = ip[H_MT]
+    sigma = fview(w, ip[WS + W_SIGMA], mt)
+    Rg = fview2(w, ip[WS + W_RG], 3, 3)
+    o_trow = ip[IS + I_TASK_ROW]
+    o_tgrp = ip[IS + I_TASK_GRP]
+    o_gkind = ip[IS + I_GRP_KIND]
+    o_grow = ip[IS + I_GRP_ROW]
+    o_gdim = ip[IS + I_GRP_DIM]
+    o_ang = ip[IS + I_ROW_ANG]
+    ineq = iview(ip, ip[IS + I_TASK_INEQ], nt)
+    for i in range(nt):
+        a, b = ip[o_trow + i], ip[o_trow + i + 1]
+        if ineq[i] != 0 or b == a or kir[a] == 0.0 or act[a] == 0.0:
+            continue
+        for gi in range(ip[o_tgrp + i], ip[o_tgrp + i + 1]):
+            r0 = ip[o_grow + gi]
+            if ip[o_gkind + gi] == G_ROTATION:
+                rotation_error(sd, r0, Rg, scratch, ei, r0)
+            else:
+                for r in range(r0, r0 + ip[o_gdim + gi]):
+                    e = sd[r] - sigma[r]
+                    if ip[o_ang + r] != 0:
+                        e = wrap_angle(e)
+                    ei[r] = e
+        for r in range(a, b):
+            x = integ[r] + ei[r] * dt
+            integ[r] = min(max(x, -ilim[r]), ilim[r])
+
+
+@jit
+def _observe(obs, pm, dt, gain, k):  # type: ignore[no-untyped-def]
+    """The observer's update with the measured position ``pm`` (:class:`uvms.simulation.
+    observer.CurrentObserver.update`); ``obs`` = [c_hat, last position, last command]."""
+    if k > 0:
+        for r in range(3):
+            vm = (pm[r] - obs[3 + r]) / dt
+            obs[r] = obs[r] + gain * (vm - obs[6 + r] - obs[r])
+    for r in range(3):
+        obs[3 + r] = pm[r]
+
+
+@jit
+def _feed_forward(obs, zeta, Rm, vlim):  # type: ignore[no-untyped-def]
+    """``zeta[:3] <- clip(zeta[:3] - R^T c_hat, -L, L)``; remember ``R zeta[:3]``
+    (:meth:`uvms.simulation.observer.CurrentObserver.feed_forward`)."""
+    u0 = zeta[0] - (Rm[0, 0] * obs[0] + Rm[1, 0] * obs[1] + Rm[2, 0] * obs[2])
+    u1 = zeta[1] - (Rm[0, 1] * obs[0] + Rm[1, 1] * obs[1] + Rm[2, 1] * obs[2])
+    u2 = zeta[2] - (Rm[0, 2] * obs[0] + Rm[1, 2] * obs[1] + Rm[2, 2] * obs[2])
+    zeta[0] = min(max(u0, -vlim[0]), vlim[0])
+    zeta[1] = min(max(u1, -vlim[1]), vlim[1])
+    zeta[2] = min(max(u2, -vlim[2]), vlim[2])
+    for r in range(3):
+        obs[6 + r] = Rm[r, 0] * zeta[0] + Rm[r, 1] * zeta[1] + Rm[r, 2] * zeta[2]
+
+
+@jit
 def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no-untyped-def]
     """Run steps of the mission until ``out`` (rows, width) is full or the run ends.
 
@@ -245,7 +324,15 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
     actc = iview(mi, mi[_IB + MI_ACT], nt)
     profc = iview(mi, mi[_IB + MI_PROF], nt)
     follow = iview(mi, mi[_IB + MI_FOLLOW], mt)
-    lay = iview(mi, mi[_IB + MI_LAYOUT], LO_TASKS + nt)
+    lay = iview(mi, mi[_IB + MI_LAYOUT], LO_TASKS + nt + 1)
+    kir = fview(mf, mi[_FB + MF_KI], mt)
+    ilim = fview(mf, mi[_FB + MF_ILIM], mt)
+    obs_gain = mf[mi[_FB + MF_OBS]]
+    integ = fview(sf, mi[_SFB + SF_INT], mt)
+    obs = fview(sf, mi[_SFB + SF_OBS], 9)
+    bias = fview(lw, mi[_LWB + LW_BIAS], mt)
+    ei = fview(lw, mi[_LWB + LW_EI], mt)
+    Rm = fview2(w, ip[WS + W_R], 3, 3)
     p = fview(sf, mi[_SFB + SF_P], 3)
     R = fview2(sf, mi[_SFB + SF_R], 3, 3)
     joints = fview(sf, mi[_SFB + SF_JOINTS], n)
@@ -330,6 +417,7 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
                     active[i] = 1
                     for r in range(a, b):
                         start[r] = sigma[r]
+                        integ[r] = 0.0
                     activated[i] = t
             for r in range(a, b):
                 if moving and follow[r] >= 0:
@@ -359,7 +447,10 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
                     sd[r] = 0.0
                     rate[r] = 0.0
                     act[r] = 0.0
-        status = solve(sd, rate, act, singular, fp, ip, w, iw, cmd)
+        if obs_gain > 0.0:
+            _observe(obs, qn if noisy else q, dt, obs_gain, k)
+        _integral_bias(integ, kir, bias)
+        status = solve(sd, rate, bias, act, singular, fp, ip, w, iw, cmd)
         if status != OK:
             if status == SINGULAR:
                 si[SI_STOP] = STOP_SINGULAR_START if k == 0 else STOP_SINGULAR
@@ -404,6 +495,9 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
                     zeta[6 + j] = min(max(zeta[6 + j], lo), hi)
         if stuck >= 0 and t >= stuck_from - 1e-12:
             zeta[6 + stuck] = 0.0
+        if obs_gain > 0.0:
+            _feed_forward(obs, zeta, Rm, vlim)
+        _advance_integrals(sd, act, scale, dt, fp, ip, w, kir, ilim, integ, ei, geo)
         # the row
         row[0] = t
         for j in range(dof):
@@ -440,6 +534,12 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
         if lay[LO_OBJ] >= 0:
             for r in range(3):
                 row[lay[LO_OBJ] + r] = obj[r]
+        cur = lay[LO_TASKS + nt]
+        if cur >= 0:
+            sw = math.sin(2.0 * math.pi * t / period) if mi[MI_DRIFT] == DRIFT_VARYING else 0.0
+            for r in range(3):
+                row[cur + r] = current[r] + ampl[r] * sw if mi[MI_DRIFT] != DRIFT_NONE else 0.0
+                row[cur + 3 + r] = obs[r]
         written += 1
         si[SI_K] = k + 1
         finite = True
@@ -539,6 +639,13 @@ class NumbaRunner:
                     np.nan if s.activation.release_after_s is None else s.activation.release_after_s
                     for s in mission.tasks
                 ],
+                np.concatenate([np.full(t.dim, t.ki) for t in tasks]),
+                np.concatenate([np.full(t.dim, t.integral_limit) for t in tasks]),
+                [
+                    0.0
+                    if mission.observer_time_constant is None
+                    else observer_gain(mission.dt, mission.observer_time_constant)
+                ],
             ],
             np.float64,
         )
@@ -553,9 +660,10 @@ class NumbaRunner:
             ],
             np.int64,
         )
-        sf_sizes = [3, 9, n, mt, nt, 1]
+        sf_sizes = [3, 9, n, mt, nt, 1, mt, 9]
         si_sizes = [1, 1, nt]
         lw_sizes = [mt, mt, mt, mt, 3, 9, dof, dof, dof, dof, 3, 9, mt, mt, 40, 3, dof, dof, nt]
+        lw_sizes += [mt, mt]
         head = np.zeros(MI_HEADER, dtype=np.int64)
         head[MI_STEPS] = mission.steps
         head[MI_MOVING] = int(mission.object_velocity is not None)

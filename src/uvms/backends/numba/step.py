@@ -5,7 +5,8 @@ by :func:`.pack.pack_problem`. Kernels:
 
 - :func:`evaluate`: kinematics at ``q`` and every task's value and Jacobian rows into ``w``;
 - :func:`solve`: the stack of the active rows (weighted Jacobians, ``v = a (k2 e + k1
-  sigma_dot_d)``) and the priority method, into ``zeta``;
+  sigma_dot_d + b)``, ``b`` a per-row bias: the integral term ``ki I`` of the mission loop)
+  and the priority method, into ``zeta``;
 - :func:`step_kernel` (both), :func:`step_default_kernel` (targets, zero rates, all active)
   and :func:`step_batch_kernel` (many states in parallel).
 """
@@ -187,12 +188,13 @@ def _raised_cosine(x):  # type: ignore[no-untyped-def]
 
 
 @jit
-def solve(sigma_d, sigma_dot_d, act, singular, fp, ip, w, iw, zeta):  # type: ignore[no-untyped-def]
+def solve(sigma_d, sigma_dot_d, bias, act, singular, fp, ip, w, iw, zeta):  # type: ignore[no-untyped-def]
     """The stack of the active rows and its priority solve (after :func:`evaluate`).
 
     A task is one level. ``act`` (m,) is each row's task activation (its assignment or
-    transition, in [0, 1]). An equality row asks ``v = k2 e + k1 sigma_dot_d``, ``e = sigma_d -
-    sigma`` (wrapped on angles; ``log(R_d R^T)`` on rotation rows), with activation ``act``.
+    transition, in [0, 1]). An equality row asks ``v = k2 e + k1 sigma_dot_d + bias``, ``e =
+    sigma_d - sigma`` (wrapped on angles; ``log(R_d R^T)`` on rotation rows), with activation
+    ``act``; ``bias`` (m,) is the integral term ``ki I`` (zeros without integral action).
     An inequality row asks ``v = k2 (sigma* - sigma)`` (:mod:`uvms.control.activation`) with
     activation ``act`` times its raised-cosine activation (graded methods) or its on/off
     switch (the others; hysteresis state in ``iw``). Rows of activation 0 are left out; the
@@ -289,7 +291,7 @@ def solve(sigma_d, sigma_dot_d, act, singular, fp, ip, w, iw, zeta):  # type: ig
                             e = wrap_angle(e)
                         err[r] = e
             for r in range(a, b):
-                err[r] = k2 * err[r] + k1 * sigma_dot_d[r]
+                err[r] = k2 * err[r] + k1 * sigma_dot_d[r] + bias[r]
                 actrow[r] = act[r]
         first = row
         for r in range(a, b):
@@ -361,7 +363,8 @@ def step_kernel(q, sigma_d, sigma_dot_d, act, obj, fp, ip, zeta, w, iw):  # type
     singular, ok = evaluate(q, obj, fp, ip, w)
     if not ok:
         return BAD_CODE
-    return solve(sigma_d, sigma_dot_d, act, singular, fp, ip, w, iw, zeta)
+    zero = fview(fp, ip[FS + F_ZERO], ip[H_MT])
+    return solve(sigma_d, sigma_dot_d, zero, act, singular, fp, ip, w, iw, zeta)
 
 
 @jit
@@ -379,7 +382,16 @@ def step_default_kernel(q, fp, ip, zeta, w, iw):  # type: ignore[no-untyped-def]
     if not ok:
         return BAD_CODE
     return solve(
-        fview(fp, o_t, mt), fview(fp, o_z, mt), fview(fp, o_a, mt), singular, fp, ip, w, iw, zeta
+        fview(fp, o_t, mt),
+        fview(fp, o_z, mt),
+        fview(fp, o_z, mt),
+        fview(fp, o_a, mt),
+        singular,
+        fp,
+        ip,
+        w,
+        iw,
+        zeta,
     )
 
 

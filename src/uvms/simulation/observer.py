@@ -1,0 +1,112 @@
+"""Disturbance rejection in the kinematic loop: the error integral and the current observer.
+
+Both are state of the simulation loop (NumPy reference here; the compiled loop has twins in
+:mod:`uvms.backends.numba.loop`), described in docs/control.md, "Integral action and a
+current estimate".
+
+**Integral action.** An equality task with ``ki > 0`` asks
+``v = k1 sigma_dot_d + k2 sigma_tilde + ki I``, where ``I`` (dim,) is the integral of its
+error. Per step ``k`` (step ``dt``), after the command is known:
+
+* ``I = 0`` when the task is assigned;
+* frozen (``I`` kept) while the task's activation is 0 or the step's command was saturated
+  (the loop's saturation scale < 1): anti-windup;
+* else ``I <- clip(I + sigma_tilde_k dt, -L, L)``, ``L`` the task's ``integral_limit``.
+
+``sigma_tilde_k`` is the error the controller used (the measured state against the step's
+reference), so the term at step ``k`` is ``ki`` times the sum of the errors of the steps
+before it.
+
+**Current observer.** With ``[control.current_observer] time_constant_s = T`` the loop
+estimates the world-frame drift ``c_hat`` from the measured positions:
+``c_hat_dot = (v_measured - v_commanded - c_hat) / T``, discretised exactly over a step
+(zero-order hold):
+
+    v_measured = (p_m[k] - p_m[k-1]) / dt,   v_commanded = R_m[k-1] nu1[k-1]
+    c_hat[k] = c_hat[k-1] + g (v_measured - v_commanded - c_hat[k-1]),  g = 1 - exp(-dt / T)
+
+(``p_m``, ``R_m``: the measured, possibly noisy, position and attitude; ``nu1``: the applied
+linear body velocity; ``c_hat[0] = 0``). The controller feeds it forward: the applied
+``nu1`` gets ``-R_m^T c_hat``, then each linear component is clipped to its velocity limit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uvms._validation import FloatArray
+from uvms.errors import InputError
+
+__all__ = ["CurrentObserver", "integrate_error", "observer_gain"]
+
+
+def integrate_error(integral: FloatArray, error: FloatArray, dt: float, limit: float) -> FloatArray:
+    """One step of a task's error integral, clamped: ``clip(I + e dt, -L, L)``.
+
+    Args:
+        integral: ``I`` (dim,), task units times s.
+        error: ``sigma_tilde`` (dim,) of this step, task units.
+        dt: The step, s.
+        limit: ``L > 0``, the bound of each row (``inf``: none), task units times s.
+
+    Returns:
+        The new integral (dim,).
+    """
+    return np.minimum(np.maximum(integral + error * dt, -limit), limit)
+
+
+def observer_gain(dt: float, time_constant: float) -> float:
+    """The per-step gain ``g = 1 - exp(-dt / T)`` of the first-order observer (in (0, 1)).
+
+    Args:
+        dt: The step, s.
+        time_constant: ``T > 0``, s.
+
+    Raises:
+        InputError: A time constant that is not a finite number > 0.
+    """
+    if not (math.isfinite(time_constant) and time_constant > 0):
+        raise InputError(f"time_constant: expected a time > 0 s, got {time_constant}")
+    return -math.expm1(-dt / time_constant)
+
+
+class CurrentObserver:
+    """The first-order estimate of the ocean current (module docstring), NumPy reference.
+
+    Args:
+        dt: The control step, s.
+        time_constant: ``T``, s.
+        limits: (3,) the linear velocity limits of the vehicle, m/s (the feed-forward clips
+            each applied component to them).
+    """
+
+    def __init__(self, dt: float, time_constant: float, limits: FloatArray) -> None:
+        self.dt = dt
+        self.gain = observer_gain(dt, time_constant)
+        self.limits = np.asarray(limits, dtype=np.float64)
+        #: ``c_hat`` (3,), world frame, m/s.
+        self.estimate = np.zeros(3)
+        self._p_prev: FloatArray | None = None
+        self._v_cmd = np.zeros(3)
+
+    def update(self, p_measured: FloatArray) -> None:
+        """Advance the estimate with this step's measured position (3,), m (the first call
+        only remembers it)."""
+        if self._p_prev is not None:
+            v_measured = (p_measured - self._p_prev) / self.dt
+            self.estimate = self.estimate + self.gain * (v_measured - self._v_cmd - self.estimate)
+        self._p_prev = np.array(p_measured, dtype=np.float64)
+
+    def feed_forward(self, zeta: FloatArray, R_world_body: FloatArray) -> None:
+        """Add ``-R^T c_hat`` to the linear body velocity ``zeta[:3]`` in place, clipped to the
+        limits, and remember the commanded world velocity ``R zeta[:3]`` for the next update.
+
+        Args:
+            zeta: The applied system velocity (6+n,), m/s and rad/s; modified.
+            R_world_body: The measured attitude (3, 3).
+        """
+        nu1 = zeta[:3] - R_world_body.T @ self.estimate
+        zeta[:3] = np.minimum(np.maximum(nu1, -self.limits), self.limits)
+        self._v_cmd = R_world_body @ zeta[:3]
