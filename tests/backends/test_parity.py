@@ -437,7 +437,7 @@ VARIATIONS: dict[str, Edit] = {
                 "current_m_s": [0.02, 0.0, 0.01],
                 "current_variation": {"amplitude_m_s": [0.02, 0.01, 0.0], "period_s": 0.5},
             },
-        )
+        ),
     ],
     "tasks[].profile.shape": lambda: (
         [paper(tasks=[{**t, "profile": {"shape": "step"}} for t in paper()["tasks"]])]

@@ -67,6 +67,27 @@ def test_paper_mission_values_are_in_si_units() -> None:
         (lambda d: d["control"].update(weights=[1.0] * 9), "control.weights"),
         (lambda d: d["initial"].update(joints_deg=[0.0] * 5), "initial.joints_deg"),
         (lambda d: d["tasks"][1]["profile"].update(duration_s=0.0), "tasks[1]"),
+        (lambda d: d["tasks"][1].update(ki=-0.5), "tasks[1].ki"),
+        (lambda d: d["tasks"][1].update(ki=2e6), "tasks[1].ki"),
+        (lambda d: d["tasks"][1].update(ki=float("inf")), "tasks[1].ki"),
+        (lambda d: d["tasks"][1].update(ki="0.5"), "tasks[1].ki"),
+        (lambda d: d["tasks"][1].update(integral_limit=0.1), "tasks[1]"),
+        (lambda d: d["tasks"][1].update(ki=0.5, integral_limit=0.0), "tasks[1].integral_limit"),
+        (lambda d: d["tasks"][1].update(ki=0.5, integral_limit=1e8), "tasks[1].integral_limit"),
+        (
+            lambda d: d["tasks"].append(
+                {"type": "depth", "lower_m": [0.2], "buffer_m": 0.1, "ki": 0.5}
+            ),
+            "tasks[4].ki",
+        ),
+        (
+            lambda d: d["control"].update(current_observer={"time_constant_s": 0.0}),
+            "control.current_observer.time_constant_s",
+        ),
+        (
+            lambda d: d["control"].update(current_observer={}),
+            "control.current_observer.time_constant_s",
+        ),
     ],
 )
 def test_bad_mission_raises_config_error_naming_file_and_key(mutate, key: str) -> None:
@@ -506,3 +527,15 @@ def test_a_bundled_name_with_a_suffix_is_a_path_and_the_message_says_so(tmp_path
     data["robot"] = "robcut2"
     with pytest.raises(ConfigError, match=r"unknown robot 'robcut2'.*robcutt2"):
         mission_from_dict(data, path=str(tmp_path / "m.toml"))
+
+
+def test_integral_keys_and_the_observer_reach_the_mission() -> None:
+    data = _paper_dict()
+    data["tasks"][1].update(ki=0.5, integral_limit=0.05)
+    data["control"]["current_observer"] = {"time_constant_s": 2.0}
+    m = mission_from_dict(data)
+    task = m.tasks[1].task
+    assert (task.ki, task.integral_limit) == (0.5, 0.05)
+    assert m.tasks[0].task.ki == 0.0 and m.tasks[0].task.integral_limit == float("inf")
+    assert m.observer_time_constant == 2.0
+    assert mission_from_dict(_paper_dict()).observer_time_constant is None

@@ -192,6 +192,59 @@ def test_zero_gains_are_accepted_and_stored_as_floats(type_name, make_task):
     assert (task.k1, task.k2) == (1.0, 1.0)
 
 
+# -- integral action -----------------------------------------------------------------------
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_command_adds_ki_times_the_integral_when_given(type_name, make_task, grid):
+    task = make_task(type_name, grid.robot.n_joints, k1=0.7, k2=1.9)
+    task.set_integral(0.3, 2.0)
+    integral = np.linspace(-1.0, 1.0, task.dim)
+    rate = np.full(task.dim, 0.2)
+    for state in grid.states[:5]:
+        _, v = task.command(state, sigma_dot_d=rate, integral=integral)
+        expected = 1.9 * task.error(state) + 0.7 * rate + 0.3 * integral
+        np.testing.assert_array_equal(v, expected)
+        _, v0 = task.command(state, sigma_dot_d=rate)
+        np.testing.assert_array_equal(v0, 1.9 * task.error(state) + 0.7 * rate)
+
+
+@pytest.mark.parametrize("type_name", ALL_TYPES)
+def test_a_task_has_no_integral_action_by_default(type_name, make_task, grid):
+    task = make_task(type_name, grid.robot.n_joints)
+    assert task.ki == 0.0 and task.integral_limit == np.inf
+    state = grid.states[0]
+    _, v = task.command(state, integral=np.ones(task.dim))
+    np.testing.assert_array_equal(v, task.k2 * task.error(state))
+
+
+@pytest.mark.parametrize(
+    ("ki", "limit", "what"),
+    [
+        (-0.1, 1.0, "ki"),
+        (np.nan, 1.0, "ki"),
+        (np.inf, 1.0, "ki"),
+        ("1", 1.0, "ki"),
+        (True, 1.0, "ki"),
+        (0.5, 0.0, "integral_limit"),
+        (0.5, -1.0, "integral_limit"),
+        (0.5, np.nan, "integral_limit"),
+        (0.5, "big", "integral_limit"),
+    ],
+)
+def test_set_integral_refuses_bad_gains_and_bounds_naming_them(ki, limit, what, make_task):
+    task = make_task("depth")
+    with pytest.raises(ControlError, match=rf"depth\.{what}"):
+        task.set_integral(ki, limit)
+    assert task.ki == 0.0
+
+
+def test_integral_action_on_an_inequality_task_is_refused():
+    task = Depth([0.0], lower=[0.2], buffer=0.1)
+    with pytest.raises(ControlError, match="inequality"):
+        task.set_integral(0.5)
+    task.set_integral(0.0)  # no integral: allowed
+    assert task.ki == 0.0
+
+
 # -- targets --------------------------------------------------------------------------------
 FIXED_DIM_TYPES = [t for t in ALL_TYPES if t != "joint_configuration"]
 

@@ -204,8 +204,10 @@ class ReferenceRunner:
         if m.saturation == "levels":
             zeta, scales = saturate_levels(parts, box)
             scale = float(np.min(scales)) if scales.size else 1.0
+            task_scales = [float(x) for x in scales]
         else:  # uvms 0.1: one scale for the whole zeta, then the joint-range clip
             zeta, scale = saturate(command.copy(), np.asarray(m.velocity_limits, dtype=np.float64))
+            task_scales = [scale] * len(specs)
             if m.enforce_joint_limits:
                 limits = np.asarray(robot.joint_limits, dtype=np.float64)
                 zeta[6:] = clamp_joint_rates(zeta[6:], self._joints, limits, m.dt)
@@ -213,7 +215,7 @@ class ReferenceRunner:
             zeta[6 + dist.stuck_joint] = 0.0
         if self._observer is not None:
             self._observer.feed_forward(zeta, state.R_world_body)
-        self._advance_integrals(state, refs, alpha, scale)
+        self._advance_integrals(state, refs, alpha, task_scales)
         row[lay.t] = t
         row[lay.q] = q
         row[lay.zeta] = zeta
@@ -253,15 +255,14 @@ class ReferenceRunner:
         state: State,
         refs: dict[str, tuple[FloatArray, FloatArray]],
         alpha: list[float],
-        scale: float,
+        task_scales: list[float],
     ) -> None:
         """One step of every task's error integral (anti-windup: frozen while the task's
-        activation is 0 or the command was saturated, ``scale < 1``)."""
-        if scale < 1.0:
-            return
+        activation is 0 or its contribution was saturated, its scale < 1: its level's scale
+        with ``"levels"`` saturation, the one scale of zeta with ``"uniform"``)."""
         for i, spec in enumerate(self.mission.tasks):
             integral = self._integral[i]
-            if integral is None or alpha[i] == 0.0:
+            if integral is None or alpha[i] == 0.0 or task_scales[i] < 1.0:
                 continue
             task = spec.task
             sigma_d = refs[task.name][0] if task.name in refs else None

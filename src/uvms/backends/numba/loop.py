@@ -43,6 +43,7 @@ from uvms.backends.numba.layout import (
     I_TASK_INEQ,
     I_TASK_ROW,
     IS,
+    IW_LEVEL,
     IW_NLEV,
     IWS,
     OK,
@@ -170,7 +171,8 @@ LW_BOXHI = 17
 LW_SCALES = 18
 LW_BIAS = 19  # (mt,) the integral term ki I of each row
 LW_EI = 20  # (mt,) the error the integral takes
-LW_COUNT = 21
+LW_TSCALE = 21  # (nt,) each task's saturation scale this step
+LW_COUNT = 22
 
 _FB = MI_SCALARS
 _IB = MI_SCALARS + MF_COUNT
@@ -231,12 +233,10 @@ def _integral_bias(integ, kir, bias):  # type: ignore[no-untyped-def]
 
 
 @jit
-def _advance_integrals(sd, act, scale, dt, fp, ip, w, kir, ilim, integ, ei, scratch):  # type: ignore[no-untyped-def]
+def _advance_integrals(sd, act, tscale, dt, fp, ip, w, kir, ilim, integ, ei, scratch):  # type: ignore[no-untyped-def]
     """One step of the error integrals after the solve (:func:`uvms.simulation.observer.
-    integrate_error`): frozen on the rows of a task at activation 0 and on every row when the
-    step was saturated (``scale < 1``); ``e`` is the error the controller used."""
-    if scale < 1.0:
-        return
+    integrate_error`): frozen on the rows of a task at activation 0 or whose contribution was
+    saturated this step (``tscale[i] < 1``); ``e`` is the error the controller used."""
     nt = ip[H_NT]
     mt = ip[H_MT]
     sigma = fview(w, ip[WS + W_SIGMA], mt)
@@ -250,7 +250,7 @@ def _advance_integrals(sd, act, scale, dt, fp, ip, w, kir, ilim, integ, ei, scra
     ineq = iview(ip, ip[IS + I_TASK_INEQ], nt)
     for i in range(nt):
         a, b = ip[o_trow + i], ip[o_trow + i + 1]
-        if ineq[i] != 0 or b == a or kir[a] == 0.0 or act[a] == 0.0:
+        if ineq[i] != 0 or b == a or kir[a] == 0.0 or act[a] == 0.0 or tscale[i] < 1.0:
             continue
         for gi in range(ip[o_tgrp + i], ip[o_tgrp + i + 1]):
             r0 = ip[o_grow + gi]
@@ -333,6 +333,8 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
     bias = fview(lw, mi[_LWB + LW_BIAS], mt)
     ei = fview(lw, mi[_LWB + LW_EI], mt)
     Rm = fview2(w, ip[WS + W_R], 3, 3)
+    tscale = fview(lw, mi[_LWB + LW_TSCALE], nt)
+    level_task = iview(iw, ip[IWS + IW_LEVEL], nt)
     p = fview(sf, mi[_SFB + SF_P], 3)
     R = fview2(sf, mi[_SFB + SF_R], 3, 3)
     joints = fview(sf, mi[_SFB + SF_JOINTS], n)
@@ -472,7 +474,10 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
             nlev = iw[ip[IWS + IW_NLEV]]
             saturate_levels(incs, nlev, box_lo, box_hi, zeta, scales)
             scale = 1.0
+            for i in range(nt):
+                tscale[i] = 1.0
             for lv in range(nlev):
+                tscale[level_task[lv]] = scales[lv]
                 if scales[lv] < scale:
                     scale = scales[lv]
         else:  # uvms 0.1: one scale for the whole zeta, then the joint-range clip
@@ -488,6 +493,8 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
                 for j in range(dof):
                     zeta[j] = cmd[j] / worst
                 scale = 1.0 / worst
+            for i in range(nt):
+                tscale[i] = scale
             if mi[MI_ENFORCE] != 0:
                 for j in range(n):
                     lo = min((jlim[j, 0] - joints[j]) / dt, 0.0)
@@ -497,7 +504,7 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
             zeta[6 + stuck] = 0.0
         if obs_gain > 0.0:
             _feed_forward(obs, zeta, Rm, vlim)
-        _advance_integrals(sd, act, scale, dt, fp, ip, w, kir, ilim, integ, ei, geo)
+        _advance_integrals(sd, act, tscale, dt, fp, ip, w, kir, ilim, integ, ei, geo)
         # the row
         row[0] = t
         for j in range(dof):
@@ -663,7 +670,7 @@ class NumbaRunner:
         sf_sizes = [3, 9, n, mt, nt, 1, mt, 9]
         si_sizes = [1, 1, nt]
         lw_sizes = [mt, mt, mt, mt, 3, 9, dof, dof, dof, dof, 3, 9, mt, mt, 40, 3, dof, dof, nt]
-        lw_sizes += [mt, mt]
+        lw_sizes += [mt, mt, nt]
         head = np.zeros(MI_HEADER, dtype=np.int64)
         head[MI_STEPS] = mission.steps
         head[MI_MOVING] = int(mission.object_velocity is not None)

@@ -1,0 +1,189 @@
+"""Integral action and the current observer (uvms.simulation.observer), in the loop and alone."""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from importlib import resources
+from typing import Any
+
+import numpy as np
+import pytest
+
+import uvms
+from uvms.errors import InputError
+from uvms.simulation.loop import ReferenceRunner
+from uvms.simulation.mission import mission_from_dict
+from uvms.simulation.observer import CurrentObserver, integrate_error, observer_gain
+
+OBJECT = np.array([3.0, 2.0, 1.0])
+
+
+def paper(duration_s: float = 25.0, **edits: Any) -> dict[str, Any]:
+    ref = resources.files("uvms") / "data" / "missions" / "paper-grasp.toml"
+    data = tomllib.loads(ref.read_text())
+    data["duration_s"] = duration_s
+    data.update(copy.deepcopy(edits))
+    return data
+
+
+def grasper_error(result: uvms.Result) -> np.ndarray:
+    cols = result.log.columns
+    g = result.log.data[:, [cols.index(c) for c in ("grasper_x", "grasper_y", "grasper_z")]]
+    return np.linalg.norm(g - OBJECT, axis=1)
+
+
+def with_integral(data: dict[str, Any], ki: float, **extra: Any) -> dict[str, Any]:
+    data["tasks"][1].update(ki=ki, **extra)  # task 2: the grasper position
+    return data
+
+
+# -- the pieces ------------------------------------------------------------------------------
+def test_integrate_error_adds_error_times_dt_and_clamps_each_row() -> None:
+    out = integrate_error(np.array([0.1, -0.1, 0.0]), np.array([1.0, -3.0, 2.0]), 0.05, 0.2)
+    np.testing.assert_allclose(out, [0.15, -0.2, 0.1], rtol=0, atol=1e-15)
+    free = integrate_error(np.array([5.0]), np.array([2.0]), 0.5, math.inf)
+    assert free[0] == 6.0
+
+
+def test_observer_gain_is_the_exact_discretisation_and_refuses_a_bad_time_constant() -> None:
+    assert observer_gain(0.01, 2.0) == pytest.approx(1.0 - math.exp(-0.005), rel=1e-14)
+    for bad in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(InputError, match="time_constant"):
+            observer_gain(0.01, bad)
+
+
+def test_observer_alone_recovers_a_constant_drift_and_the_feed_forward_cancels_it() -> None:
+    """A point moved by ``R nu1 + c``: the estimate converges to ``c`` (exponentially, time
+    constant T) and the feed-forward makes the world velocity the asked one."""
+    dt, tau, c = 0.01, 0.5, np.array([0.04, -0.03, 0.02])
+    R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # yaw 90 deg
+    obs = CurrentObserver(dt, tau, np.array([1.0, 1.0, 1.0]))
+    p = np.zeros(3)
+    asked = np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.0])
+    for _ in range(int(10 * tau / dt)):  # 10 time constants
+        obs.update(p)
+        zeta = asked.copy()
+        obs.feed_forward(zeta, R)
+        p = p + (R @ zeta[:3] + c) * dt
+    np.testing.assert_allclose(obs.estimate, c, rtol=0, atol=1e-5)
+    np.testing.assert_allclose(R @ zeta[:3] + c, R @ asked[:3], rtol=0, atol=1e-5)
+
+
+def test_feed_forward_clips_each_linear_component_to_its_limit() -> None:
+    obs = CurrentObserver(0.01, 1.0, np.array([0.1, 0.1, 0.1]))
+    obs.estimate = np.array([-0.5, 0.0, 0.0])
+    zeta = np.zeros(10)
+    obs.feed_forward(zeta, np.eye(3))
+    assert zeta[0] == 0.1 and zeta[1] == 0.0 and zeta[2] == 0.0
+
+
+# -- in the loop -----------------------------------------------------------------------------
+CURRENT = [0.02, -0.02, 0.0]
+
+
+def test_a_constant_current_leaves_a_steady_offset_without_ki_and_none_with_it() -> None:
+    """P only: about |c| / k2 remains (measured 0.0306 m for |c| / k2 = 0.0189 m: the damped
+    pseudo-inverse does not give the task all it asks); P + I: below 0.1 mm at 25 s."""
+    bound = float(np.linalg.norm(CURRENT)) / 1.5
+    p_only = uvms.simulate(
+        mission_from_dict(paper(disturbances={"current_m_s": CURRENT})), backend="numpy"
+    )
+    pi = uvms.simulate(
+        mission_from_dict(with_integral(paper(disturbances={"current_m_s": CURRENT}), 0.5)),
+        backend="numpy",
+    )
+    assert 0.9 * bound < grasper_error(p_only)[-1] < 2.0 * bound
+    assert grasper_error(pi)[-1] < 1e-4
+
+
+def test_the_observer_alone_removes_the_steady_offset() -> None:
+    data = paper(disturbances={"current_m_s": CURRENT})
+    data["control"]["current_observer"] = {"time_constant_s": 1.0}
+    result = uvms.simulate(mission_from_dict(data), backend="numpy")
+    assert grasper_error(result)[-1] < 1e-4
+
+
+def _saturated(ki: float) -> dict[str, Any]:
+    return with_integral(
+        paper(
+            30.0,
+            limits={"linear_velocity_m_s": [0.15, 0.15, 0.15]},
+            disturbances={"current_m_s": [0.05, 0.0, 0.0]},
+        ),
+        ki,
+    )
+
+
+def test_anti_windup_keeps_the_overshoot_of_a_saturated_approach_small(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Velocity limits of 0.15 m/s against a 0.05 m/s current: the approach saturates for
+    about 13 s. Frozen while saturated, the integral ends the run within 1 mm and its worst
+    error after the reference's end (16 s) is less than half of what an integral that keeps
+    integrating gives (measured 0.29 m against 1.10 m; that run ends 0.23 m away)."""
+    held = uvms.simulate(mission_from_dict(_saturated(0.5)), backend="numpy")
+    original = ReferenceRunner._advance_integrals
+
+    def never_frozen(self: ReferenceRunner, state: Any, refs: Any, alpha: Any, scales: Any) -> None:
+        original(self, state, refs, alpha, [1.0] * len(scales))
+
+    monkeypatch.setattr(ReferenceRunner, "_advance_integrals", never_frozen)
+    wound = uvms.simulate(mission_from_dict(_saturated(0.5)), backend="numpy")
+    late = held.log.data[:, 0] > 16.0
+    e_held, e_wound = grasper_error(held), grasper_error(wound)
+    assert e_held[-1] < 1e-3
+    assert e_held[late].max() < 0.5 * e_wound[late].max()
+    assert e_wound[-1] > 0.1
+
+
+def test_the_integral_stays_within_its_limit_and_starts_at_the_assignment() -> None:
+    """Every task with ki and a small bound, under a current: each row of each integral ends
+    within the bound, and task 4 (assigned near the object) has integrated only since then."""
+    data = paper(disturbances={"current_m_s": [0.05, -0.03, 0.02]})
+    data["tasks"] = [{**t, "ki": 1.0, "integral_limit": 2e-3} for t in data["tasks"]]
+    runner = ReferenceRunner(mission_from_dict(data))
+    out = np.empty((runner.mission.steps + 1, runner.layout.width))
+    runner.advance(out)
+    for integral in runner._integral:
+        assert integral is not None and np.all(np.abs(integral) <= 2e-3)
+    assert runner.info.activated_at[3] is not None and runner.info.activated_at[3] > 5.0
+    grasper = runner._integral[1]
+    assert grasper is not None and np.max(np.abs(grasper)) == pytest.approx(2e-3)
+
+
+def test_ki_zero_and_no_observer_leave_the_paper_mission_bit_for_bit() -> None:
+    """Writing the defaults out changes nothing, on either backend."""
+    explicit = paper(15.0)
+    explicit["tasks"] = [{**t, "ki": 0.0} for t in explicit["tasks"]]
+    for backend in ("numpy", "numba"):
+        a = uvms.simulate(mission_from_dict(paper(15.0)), backend=backend)
+        b = uvms.simulate(mission_from_dict(explicit), backend=backend)
+        assert a.log.columns == b.log.columns
+        assert np.array_equal(a.log.data, b.log.data)
+
+
+def test_the_estimate_converges_to_the_true_current_under_sensor_noise() -> None:
+    """Noise of 5 mm, 0.2 deg, 0.2 deg on q, T = 2 s: from 15 s on, each axis of the estimate
+    is within 4 mm/s RMS of the current (the differenced position noise filtered by the
+    observer is about sigma / T = 2.5 mm/s, measured 2.4-2.6) and unbiased to 1 mm/s; the log
+    carries the true current beside it."""
+    c = np.array([0.03, -0.02, 0.01])
+    data = paper(
+        disturbances={
+            "seed": 7,
+            "current_m_s": c.tolist(),
+            "noise_q": {"position_m": 0.005, "angle_deg": 0.2, "joint_deg": 0.2},
+        }
+    )
+    data["control"]["current_observer"] = {"time_constant_s": 2.0}
+    result = uvms.simulate(mission_from_dict(data), backend="numpy")
+    cols = result.log.columns
+    true = result.log.data[:, [cols.index(f"current_{a}") for a in "xyz"]]
+    est = result.log.data[:, [cols.index(f"current_est_{a}") for a in "xyz"]]
+    np.testing.assert_array_equal(true, np.broadcast_to(c, true.shape))
+    late = result.log.data[:, 0] >= 15.0
+    err = est[late] - c
+    assert np.all(np.sqrt(np.mean(err**2, axis=0)) < 4e-3)
+    assert np.all(np.abs(np.mean(err, axis=0)) < 1e-3)
