@@ -94,7 +94,7 @@ def _campaign(mission: str, out: Path) -> None:
 def _campaign_stats(folder: Path) -> dict[str, Any]:
     with (folder / "runs.csv").open() as fh:
         rows = list(csv.DictReader(fh))
-    ok = [r for r in rows if r["status"] == "ok"]
+    ok = [r for r in rows if r["status"] in ("ok", "failed")]  # ran (a success or not)
     success = [r for r in ok if r["success"] == "1"]
     failed = [r for r in ok if r["success"] != "1"]
     offset = [r for r in failed if float(r["final_grasper_error_m"]) > TOLERANCE_M]
