@@ -22,6 +22,7 @@ Usage::
     python tools/integral/measure.py                  # print the tables of the JSON
     python tools/integral/measure.py --check          # exit 1 if docs/campaigns.md differs
     python tools/integral/measure.py --write          # put the tables into docs/campaigns.md
+    python tools/integral/measure.py --figure         # redraw the figure from the JSON
 """
 
 from __future__ import annotations
@@ -167,7 +168,7 @@ def _figure(campaigns: dict[str, Any]) -> None:
     bins = [13.0 + 0.2 * i for i in range(60)]
     for c in campaigns.values():
         times = c["settle_times_s"]
-        ax.hist(times, bins=bins, histtype="step", lw=1.5, label=f"{c['label']}: {len(times)}")
+        ax.hist(times, bins=bins, histtype="step", lw=1.5, label=f"{c['label']}: {len(times)} settled")
     ax.axvline(16.0, color="k", lw=1, ls="--", label="success budget 16 s")
     ax.set_xlabel("grasper settle time (s): within 1 cm from then on")
     ax.set_ylabel("runs")
@@ -263,10 +264,13 @@ def _doc_block(text: str) -> str | None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", action="store_true", help="run the measurements")
+    parser.add_argument("--figure", action="store_true", help="redraw the figure from the JSON")
     parser.add_argument("--check", action="store_true", help="exit 1 if the doc differs")
     parser.add_argument("--write", action="store_true", help="put the tables into the doc")
     args = parser.parse_args(argv)
     results = run() if args.run else json.loads(RESULTS.read_text())
+    if args.figure:
+        _figure(results["campaigns"])
     table = render(results)
     text = DOC.read_text()
     block = _doc_block(text)
