@@ -168,7 +168,8 @@ def _figure(campaigns: dict[str, Any]) -> None:
     bins = [13.0 + 0.2 * i for i in range(60)]
     for c in campaigns.values():
         times = c["settle_times_s"]
-        ax.hist(times, bins=bins, histtype="step", lw=1.5, label=f"{c['label']}: {len(times)} settled")
+        label = f"{c['label']}: {len(times)} settled"
+        ax.hist(times, bins=bins, histtype="step", lw=1.5, label=label)
     ax.axvline(16.0, color="k", lw=1, ls="--", label="success budget 16 s")
     ax.set_xlabel("grasper settle time (s): within 1 cm from then on")
     ax.set_ylabel("runs")
