@@ -74,8 +74,8 @@ class Task(ABC):
     #: Names of the components of the task's error, for logs (e.g. ``("x", "y", "z")``).
     components: tuple[str, ...] = ()
     #: The schema of the type's own keys in a mission file's task entry (besides ``type``,
-    #: ``name``, ``k1``, ``k2``, ``profile`` and ``activation``); the default takes a target
-    #: or bounds in degrees.
+    #: ``name``, ``k1``, ``k2``, ``ki``, ``integral_limit``, ``profile`` and ``activation``);
+    #: the default takes a target or bounds in degrees.
     file_keys: ClassVar[type[TaskKeys]] = DegKeys
     #: Integral gain ``ki`` (1/s^2 on the task's units; 0: no integral action); see
     #: :meth:`set_integral`.

@@ -1,11 +1,12 @@
 """A task's entry in a mission file: its own keys, validated by its own schema.
 
 A mission file's ``[[tasks]]`` entry has common keys, read by the mission loader (``type``,
-``name``, ``k1``, ``k2``, ``profile``, ``activation``), and the keys of its type, declared by
-the task class itself: :attr:`uvms.tasks.Task.file_keys` names a schema (a subclass of
-:class:`TaskKeys`) and :meth:`uvms.tasks.Task.from_file` builds the task from it and a
-:class:`TaskContext` (the robot, the object, the seabed and the obstacles of the mission).
-A new task type declares its keys in its own module; the loader has no list of types.
+``name``, ``k1``, ``k2``, ``ki``, ``integral_limit``, ``profile``, ``activation``), and the
+keys of its type, declared by the task class itself: :attr:`uvms.tasks.Task.file_keys` names
+a schema (a subclass of :class:`TaskKeys`) and :meth:`uvms.tasks.Task.from_file` builds the
+task from it and a :class:`TaskContext` (the robot, the object, the seabed and the obstacles
+of the mission). A new task type declares its keys in its own module; the loader has no list
+of types.
 
 The unit families shared by most types are here: :class:`DegKeys` (``target_deg``,
 ``lower_deg``, ``upper_deg``, ``buffer_deg``) and :class:`MetreKeys` (the same with ``_m``).
