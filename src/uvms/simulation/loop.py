@@ -9,12 +9,15 @@ compiled backend implements the same runner protocol (:class:`Runner`) step for 
    true ``q``;
 2. assign every task whose activation condition now holds (latching), remembering its value
    ``sigma_0`` and the time, the start of its reference profile;
-3. build the stack of active tasks with ``v_i = k1 sigma_dot_d + k2 (sigma_d - sigma)`` and
-   solve it with the mission's priority method (a task whose target is a moving object has
+3. build the stack of active tasks with ``v_i = k1 sigma_dot_d + k2 (sigma_d - sigma)``
+   (``+ ki I_i`` with integral action, :mod:`uvms.simulation.observer`) and solve it
+   with the mission's priority method (a task whose target is a moving object has
    ``sigma_d = sigma_0 + s (p_obj(t) - sigma_0)`` and its exact rate
    ``s_dot (p_obj - sigma_0) + s v_obj``);
 4. scale zeta uniformly into the velocity limits and clip joint rates at the position limits
-   (the command before both is logged too); a stuck joint's rate is set to zero;
+   (the command before both is logged too); a stuck joint's rate is set to zero; with a
+   current observer, add its feed-forward ``-R^T c_hat`` to the vehicle's linear velocity;
+   then advance each task's error integral (frozen while inactive or saturated);
 5. log, then integrate one step on SE(3) x R^n (exact exponential map), plus the drift of the
    ocean current if any; under the dynamic model (``[simulation] model = "dynamic"``) zeta
    is instead the command of the robot's dynamics, one control step of them
@@ -42,6 +45,7 @@ from uvms.simulation.dynamic import DynamicPlant
 from uvms.simulation.integrate import clamp_joint_rates, drift, saturate, se3_step
 from uvms.simulation.layout import LogLayout
 from uvms.simulation.mission import Mission
+from uvms.simulation.observer import CurrentObserver, integrate_error
 from uvms.simulation.summary import RunInfo
 
 __all__ = ["ReferenceRunner", "Runner", "layout_of"]
@@ -55,6 +59,7 @@ def layout_of(mission: Mission) -> LogLayout:
         [s.task for s in mission.tasks],
         mission.object_velocity is not None,
         len(dyn.thrusters) if mission.model == "dynamic" and dyn is not None else 0,
+        mission.observer_time_constant is not None,
     )
 
 
@@ -109,6 +114,16 @@ class ReferenceRunner:
         self._joints = mission.q0[6:].copy()
         self._active = [False] * len(mission.tasks)
         self._start: list[FloatArray | None] = [None] * len(mission.tasks)
+        #: Per task, the integral of its error (None: no integral action).
+        self._integral: list[FloatArray | None] = [
+            np.zeros(s.task.dim) if s.task.ki != 0.0 else None for s in mission.tasks
+        ]
+        tau = mission.observer_time_constant
+        self._observer = (
+            None
+            if tau is None
+            else CurrentObserver(mission.dt, tau, np.asarray(mission.velocity_limits)[:3])
+        )
         self._k = 0
         self._stopped = False
         self.info = RunInfo(backend=self.backend, activated_at=[None] * len(mission.tasks))
@@ -154,6 +169,9 @@ class ReferenceRunner:
                 self._active[i] = True
                 self._start[i] = task.value(state)
                 self.info.activated_at[i] = t
+                integral = self._integral[i]
+                if integral is not None:
+                    integral[:] = 0.0
             if obj_v is not None and spec.follows_object:
                 target = np.array(task.target)
                 target[:3] = obj
@@ -172,8 +190,15 @@ class ReferenceRunner:
             for i, spec in enumerate(specs)
         ]
         box = self._box()
+        integrals = {
+            spec.task.name: integral
+            for spec, integral in zip(specs, self._integral, strict=True)
+            if integral is not None
+        }
+        if self._observer is not None:
+            self._observer.update(state.position)
         try:
-            parts = self._controller.contributions(state, refs, alpha, box=box)
+            parts = self._controller.contributions(state, refs, alpha, box=box, integrals=integrals)
         except SingularityError as exc:
             if k == 0:
                 raise
@@ -185,13 +210,18 @@ class ReferenceRunner:
         if m.saturation == "levels":
             zeta, scales = saturate_levels(parts, box)
             scale = float(np.min(scales)) if scales.size else 1.0
+            task_scales = [float(x) for x in scales]
         else:  # uvms 0.1: one scale for the whole zeta, then the joint-range clip
             zeta, scale = saturate(command.copy(), np.asarray(m.velocity_limits, dtype=np.float64))
+            task_scales = [scale] * len(specs)
             if m.enforce_joint_limits:
                 limits = np.asarray(robot.joint_limits, dtype=np.float64)
                 zeta[6:] = clamp_joint_rates(zeta[6:], self._joints, limits, m.dt)
         if dist is not None and dist.stuck_joint is not None and dist.is_stuck(t):
             zeta[6 + dist.stuck_joint] = 0.0
+        if self._observer is not None:
+            self._observer.feed_forward(zeta, state.R_world_body)
+        self._advance_integrals(state, refs, alpha, task_scales)
         row[lay.t] = t
         row[lay.q] = q
         row[lay.zeta] = zeta
@@ -212,6 +242,9 @@ class ReferenceRunner:
         row[lay.saturation] = scale
         if lay.object is not None:
             row[lay.object] = obj
+        if lay.current is not None and lay.current_estimate is not None:
+            row[lay.current] = dist.current_at(t) if dist is not None else 0.0
+            row[lay.current_estimate] = self._observer.estimate if self._observer else 0.0
         if self._plant is not None:
             current = dist.current_at(t) if dist is not None else np.zeros(3)
             self._plant.write_row(row, lay, zeta, current)
@@ -228,6 +261,26 @@ class ReferenceRunner:
                 self._p = drift(self._p, dist.current_at(t), m.dt)
             self._joints = self._joints + zeta[6:] * m.dt
         return True
+
+    def _advance_integrals(
+        self,
+        state: State,
+        refs: dict[str, tuple[FloatArray, FloatArray]],
+        alpha: list[float],
+        task_scales: list[float],
+    ) -> None:
+        """One step of every task's error integral (anti-windup: frozen while the task's
+        activation is 0 or its contribution was saturated, its scale < 1: its level's scale
+        with ``"levels"`` saturation, the one scale of zeta with ``"uniform"``)."""
+        for i, spec in enumerate(self.mission.tasks):
+            integral = self._integral[i]
+            if integral is None or alpha[i] == 0.0 or task_scales[i] < 1.0:
+                continue
+            task = spec.task
+            sigma_d = refs[task.name][0] if task.name in refs else None
+            integral[:] = integrate_error(
+                integral, task.error(state, sigma_d), self.mission.dt, task.integral_limit
+            )
 
     def _box(self) -> tuple[FloatArray, FloatArray]:
         """The velocity box of this step: the limits, and the joint rates that keep the joints
