@@ -28,6 +28,10 @@ MAX_POSITION_M = 1e7
 MAX_ANGLE_DEG = 360.0
 #: Largest absolute joint angle in a file, deg (the robot's range is checked as well).
 MAX_JOINT_DEG = 3600.0
+#: Largest absolute component of a configuration q the kinematics evaluates (m for the
+#: position, rad for the angles): 100 times the bound at which a run counts as diverged
+#: (``uvms.simulation.loop.DIVERGENCE_BOUND``), so that sensor noise on q stays inside it.
+MAX_CONFIGURATION = 1e9
 #: Largest task gain k1 (dimensionless) or k2 (1/s).
 MAX_GAIN = 1e6
 

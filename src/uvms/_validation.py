@@ -48,6 +48,17 @@ def check_name(value: object, what: str) -> str:
     return value
 
 
+def refuse_complex(value: ArrayLike, name: str) -> None:
+    """Raise :class:`InputError` if ``value`` holds complex numbers (numpy would drop the
+    imaginary part silently)."""
+    try:
+        complex_valued = np.iscomplexobj(np.asarray(value))
+    except (TypeError, ValueError):  # ragged or not numeric: the caller's conversion says so
+        return
+    if complex_valued:
+        raise InputError(f"{name}: expected real numbers, got complex values (not truncated)")
+
+
 def as_vector(value: ArrayLike, name: str, length: int | None = None) -> FloatArray:
     """Return ``value`` as a finite 1-D float64 array (a copy), checking its length.
 
@@ -57,8 +68,10 @@ def as_vector(value: ArrayLike, name: str, length: int | None = None) -> FloatAr
         length: Expected length, or ``None`` for any length.
 
     Raises:
-        InputError: If the value is not numeric, not 1-D, of the wrong length, or not finite.
+        InputError: If the value is not numeric (or complex), not 1-D, of the wrong length, or
+            not finite.
     """
+    refuse_complex(value, name)
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -80,8 +93,10 @@ def as_matrix(value: ArrayLike, name: str, shape: tuple[int | None, int | None])
         shape: Expected ``(rows, cols)``; ``None`` leaves a dimension free.
 
     Raises:
-        InputError: If the value is not numeric, not 2-D, of the wrong shape, or not finite.
+        InputError: If the value is not numeric (or complex), not 2-D, of the wrong shape, or
+            not finite.
     """
+    refuse_complex(value, name)
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -99,3 +114,19 @@ def frozen(arr: FloatArray) -> FloatArray:
     """Mark ``arr`` read-only and return it (so stored targets cannot be changed by accident)."""
     arr.flags.writeable = False
     return arr
+
+
+def far_component(arr: FloatArray, name: str, bound: float, units: str) -> str | None:
+    """The problem with a finite ``arr`` that has a component beyond ``+-bound``, or ``None``.
+
+    Args:
+        arr: A finite 1-D array.
+        name: Its name in the message.
+        bound: The largest absolute value admitted.
+        units: What the values are in, for the message.
+    """
+    far = np.flatnonzero(np.abs(arr) > bound)
+    if not far.size:
+        return None
+    i = int(far[0])
+    return f"{name}: {name}[{i}] = {arr[i]:g} is beyond +-{bound:g} ({units})"

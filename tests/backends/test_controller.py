@@ -326,3 +326,34 @@ def test_the_row_activations_and_reset_agree_on_both_backends(method: str) -> No
         assert 0.0 < band < 1.0 and band_after_reset == pytest.approx(band)
     else:
         assert band == 1.0 and band_after_reset == 0.0
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda c: c.step(np.zeros(10) + 1j), r"^q: expected real numbers"),
+        (lambda c: c.step(np.r_[1e308, np.zeros(9)]), r"^q: q\[0\] = 1e\+308 is beyond \+-1e\+09"),
+        (lambda c: c.step_batch(np.zeros((2, 10)) + 1j), r"^Q: expected real numbers"),
+        (
+            lambda c: c.step_batch(np.r_[1e308, np.zeros(9)][None]),
+            r"^q: q\[0\] = 1e\+308 is beyond .* at state 0",
+        ),
+        (lambda c: c.step_batch(np.zeros((2, 10)), sigma_d="abc"), r"^sigma_d: expected a numeric"),
+        (
+            lambda c: c.step_batch(np.zeros((2, 10)), sigma_d=[[1.0, 2.0], [3.0]]),
+            r"^sigma_d: expected a numeric",
+        ),
+        (
+            lambda c: c.step_batch(np.zeros((2, 10)), sigma_d=np.zeros(3) + 1j),
+            r"^sigma_d: expected real numbers",
+        ),
+        (lambda c: c.step_batch(np.zeros((2, 10)), active="x"), r"^active: expected 1 numbers"),
+    ],
+)
+def test_compiled_api_misuse_is_an_input_error_not_a_raw_error_or_a_truncation(
+    call: object, match: str
+) -> None:
+    robot = uvms.load_robot("robcutt2")
+    fast = FastController(robot, [GrasperPosition([1.0, 2.0, 3.0])])
+    with pytest.raises(InputError, match=match):
+        call(fast)  # type: ignore[operator]

@@ -79,11 +79,20 @@ def assert_runs_agree(mission: Mission) -> None:
     skip = {"backend", "wall_time_s"}
     assert ref.summary.keys() == fast.summary.keys()
     for key in ref.summary.keys() - skip:
-        a, b = ref.summary[key], fast.summary[key]
-        if isinstance(a, float) or (isinstance(a, list) and a and isinstance(a[0], float)):
-            np.testing.assert_allclose(b, a, rtol=0, atol=LOG_TOL, err_msg=key)
-        else:
-            assert a == b, key
+        _assert_close(ref.summary[key], fast.summary[key], key)
+
+
+def _assert_close(a: Any, b: Any, key: str) -> None:
+    """Summary values agree: numbers (and lists of them) to LOG_TOL, dicts entry by entry,
+    anything else exactly."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert a.keys() == b.keys(), key
+        for k in a:
+            _assert_close(a[k], b[k], f"{key}.{k}")
+    elif isinstance(a, float) or (isinstance(a, list) and a and isinstance(a[0], float)):
+        np.testing.assert_allclose(b, a, rtol=0, atol=LOG_TOL, err_msg=key)
+    else:
+        assert a == b, key
 
 
 # -- the registry ------------------------------------------------------------------------------
@@ -224,6 +233,7 @@ NOT_SIMULATION = {
     "campaign": "ranges of `uvms campaign`, read by the campaign sampler, not by a run",
     "tasks[].name": "a task's name (log columns)",
     "success_tolerance_m": "read by the summary only (the same code for both backends)",
+    "tasks[].tolerance": "read by the summary only (the same code for both backends)",
     "allow_long": "a loader guard on the step count, checked before either backend runs",
 }
 

@@ -477,3 +477,22 @@ def test_vehicle_size_defaults_to_robcutt_like_box_and_is_stored() -> None:
     )
     robot = Robot(name="b", dh=np.zeros((1, 4)), vehicle_size=[0.457, 0.575, 0.254])
     np.testing.assert_array_equal(robot.vehicle_size, [0.457, 0.575, 0.254])
+
+
+@pytest.mark.parametrize("big", [1e308, -1e10])
+def test_a_finite_but_huge_configuration_is_an_input_error_not_an_inf_result(big: float) -> None:
+    from uvms import load_robot
+
+    robot = load_robot("robcutt2")
+    q = np.zeros(robot.dof)
+    q[7] = big
+    with pytest.raises(InputError, match=r"^q: q\[7\] = .* is beyond \+-1e\+09"):
+        robot.check_q(q)
+
+
+def test_a_complex_configuration_is_refused_not_truncated() -> None:
+    from uvms import load_robot
+
+    robot = load_robot("robcutt2")
+    with pytest.raises(InputError, match="complex"):
+        robot.grasper_position(np.zeros(robot.dof) + 0.1j)

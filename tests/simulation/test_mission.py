@@ -506,3 +506,59 @@ def test_a_bundled_name_with_a_suffix_is_a_path_and_the_message_says_so(tmp_path
     data["robot"] = "robcut2"
     with pytest.raises(ConfigError, match=r"unknown robot 'robcut2'.*robcutt2"):
         mission_from_dict(data, path=str(tmp_path / "m.toml"))
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"duration": float("nan")}, r"^duration: expected a finite time >= dt"),
+        ({"duration": float("inf")}, r"^duration: expected a finite time >= dt"),
+        ({"duration": -1.0}, r"^duration: expected a finite time >= dt"),
+        ({"duration": "25"}, r"^duration: expected a number of seconds, got '25'"),
+        ({"dt": "0.01"}, r"^dt: expected a number of seconds"),
+        ({"duration": 1e300}, r"^duration: .* is more than the 1,000,000,000 steps"),
+        ({"tasks": (None,)}, r"^tasks\[0\]: expected a TaskSpec"),
+        ({"tasks": ()}, r"^tasks: expected a sequence of TaskSpec"),
+        ({"object_position": [1e308, 0.0, 0.0]}, r"^object_position: expected coordinates"),
+        ({"object_position": [np.nan, 0.0, 0.0]}, r"^object_position: contains NaN or inf"),
+    ],
+)
+def test_a_mission_built_in_python_with_bad_values_is_an_input_error(
+    changes: dict[str, Any], match: str
+) -> None:
+    mission = uvms.load_mission("paper-grasp")
+    with pytest.raises(uvms.InputError, match=match):
+        replace(mission, **changes)
+
+
+def test_a_task_spec_of_none_is_an_input_error() -> None:
+    from uvms.simulation.mission import TaskSpec
+
+    with pytest.raises(uvms.InputError, match=r"^task: expected a uvms task, got NoneType"):
+        TaskSpec(None)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("tolerance", "match"),
+    [
+        ([0.1, 0.2], r"key 'tasks\[4\]\.tolerance': expected one number > 0 or 1"),
+        (0.0, r"key 'tasks\[4\]\.tolerance\[0\]': Input should be greater than 0"),
+        (-1.0, r"key 'tasks\[4\]\.tolerance\[0\]': Input should be greater than 0"),
+        ("x", r"key 'tasks\[4\]\.tolerance\[0\]': Input should be a valid number"),
+    ],
+)
+def test_a_bad_task_tolerance_is_a_config_error_naming_the_key(tolerance: Any, match: str) -> None:
+    data = _paper_dict()
+    data["tasks"].append({"type": "depth", "target_m": [0.5], "tolerance": tolerance})
+    with pytest.raises(ConfigError, match=match):
+        mission_from_dict(data)
+
+
+def test_a_task_tolerance_is_one_number_or_one_per_row() -> None:
+    data = _paper_dict()
+    data["tasks"][1]["tolerance"] = 0.05
+    data["tasks"][3]["tolerance"] = [1.0, 2.0, 3.0, 4.0]
+    mission = mission_from_dict(data)
+    assert mission.tasks[1].tolerance == (0.05, 0.05, 0.05)
+    assert mission.tasks[3].tolerance == (1.0, 2.0, 3.0, 4.0)
+    assert mission.tasks[0].tolerance is None

@@ -185,7 +185,7 @@ def run(
         finally:
             bar.close()
         if stream:
-            (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+            (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
         else:
             write_result(result, tmp, figures=figures, html=html)
             if replay:

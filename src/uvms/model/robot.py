@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from uvms._validation import FloatArray, as_matrix, as_vector, frozen
+from uvms._config import MAX_CONFIGURATION
+from uvms._validation import FloatArray, as_matrix, as_vector, far_component, frozen
 from uvms.errors import InputError
 from uvms.model.chain import Chain, chain_frames, chain_from_dh, chain_jacobian, chain_with_tool
 from uvms.model.rotations import (
@@ -23,6 +24,9 @@ from uvms.model.rotations import (
     rotation_from_euler,
 )
 from uvms.model.state import State
+
+#: What the components of q are in (for messages).
+Q_UNITS = "m for the position, rad for the angles"
 
 __all__ = ["DEFAULT_VEHICLE_SIZE_M", "Robot"]
 
@@ -192,8 +196,16 @@ class Robot:
 
     # -- checks --------------------------------------------------------------------------
     def check_q(self, q: ArrayLike, name: str = "q") -> FloatArray:
-        """Return ``q`` as a finite (dof,) array or raise :class:`InputError`."""
-        return as_vector(q, name, self.dof)
+        """Return ``q`` as a finite (dof,) array or raise :class:`InputError`.
+
+        Each component must be finite, real and within ``+-MAX_CONFIGURATION`` (1e9 m or rad,
+        ``uvms._config``): beyond it the kinematics overflows to inf.
+        """
+        qv = as_vector(q, name, self.dof)
+        problem = far_component(qv, name, MAX_CONFIGURATION, Q_UNITS)
+        if problem is not None:
+            raise InputError(problem)
+        return qv
 
     def check_joints(self, joints: ArrayLike, name: str = "joints") -> FloatArray:
         """Return ``joints`` as a finite (n,) array or raise :class:`InputError`."""

@@ -18,8 +18,13 @@ compiled backend implements the same runner protocol (:class:`Runner`) step for 
 5. log, then integrate one step on SE(3) x R^n (exact exponential map), plus the drift of the
    ocean current if any.
 
-A representation singularity met on the way (pitch at +-90 deg) or a non-finite velocity ends
-the run early: the log stops there and the summary says why.
+A representation singularity met on the way (pitch at +-90 deg) or a diverging run ends the run
+early: the log stops there and the summary says why. A run has diverged at the first step
+whose configuration q is not finite or beyond :data:`DIVERGENCE_BOUND` (:func:`state_divergence`;
+the log ends at the step before), or whose velocity, command or grasper position is not finite
+(:func:`divergence`; that row is the log's last); the reason reads
+``"diverged at t = ... s: ..."``. Floating-point warnings of
+the diverging arithmetic are not printed: the reason says what happened.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ from typing import Protocol
 
 import numpy as np
 
+from uvms._config import MAX_POSITION_M
 from uvms._validation import FloatArray
 from uvms.control.activation import margin
 from uvms.control.controller import Controller
@@ -41,7 +47,18 @@ from uvms.simulation.layout import LogLayout
 from uvms.simulation.mission import Mission
 from uvms.simulation.summary import RunInfo
 
-__all__ = ["ReferenceRunner", "Runner", "layout_of"]
+__all__ = [
+    "DIVERGENCE_BOUND",
+    "ReferenceRunner",
+    "Runner",
+    "divergence",
+    "layout_of",
+    "state_divergence",
+]
+
+#: A configuration component (m or rad) beyond this ends the run as diverged: the bound on
+#: positions a mission file may give (``uvms._config.MAX_POSITION_M``).
+DIVERGENCE_BOUND = MAX_POSITION_M
 
 
 def layout_of(mission: Mission) -> LogLayout:
@@ -49,6 +66,47 @@ def layout_of(mission: Mission) -> LogLayout:
     return LogLayout.of(
         mission.robot, [s.task for s in mission.tasks], mission.object_velocity is not None
     )
+
+
+def state_divergence(q: FloatArray, t: float) -> str | None:
+    """Why the run has diverged at the start of the step at ``t``, or ``None`` if it has not.
+
+    Args:
+        q: (dof,) configuration the step starts from, m and rad.
+        t: The step's time, s.
+
+    Returns:
+        ``"diverged at t = <t> s: ..."`` if a component of ``q`` is not finite or
+        ``|q_i| > DIVERGENCE_BOUND``; ``None`` otherwise.
+    """
+    if np.all(np.isfinite(q)) and np.all(np.abs(q) <= DIVERGENCE_BOUND):
+        return None
+    return (
+        f"diverged at t = {t:.4g} s: the configuration q is not finite or beyond "
+        f"+-{DIVERGENCE_BOUND:g} (m, rad)"
+    )
+
+
+def divergence(row: FloatArray, layout: LogLayout, t: float) -> str | None:
+    """Why the run has diverged at this log row, or ``None`` if it has not.
+
+    Args:
+        row: One log row (layout.width,).
+        layout: The log's layout.
+        t: The row's time, s.
+
+    Returns:
+        ``"diverged at t = <t> s: non-finite <what>"`` for a non-finite velocity zeta, command
+        or grasper position; ``None`` otherwise.
+    """
+    for name, cols in (
+        ("velocity zeta", layout.zeta),
+        ("command", layout.command),
+        ("grasper position", layout.grasper),
+    ):
+        if not np.all(np.isfinite(row[cols])):
+            return f"diverged at t = {t:.4g} s: non-finite {name}"
+    return None
 
 
 class Runner(Protocol):
@@ -114,9 +172,11 @@ class ReferenceRunner:
     def advance(self, out: FloatArray) -> int:
         wall = time.perf_counter()
         written = 0
-        while written < out.shape[0] and not self.done:
-            if self._step(out[written]):
-                written += 1
+        # a diverging run overflows on the way; divergence() reports it, numpy need not
+        with np.errstate(over="ignore", invalid="ignore"):
+            while written < out.shape[0] and not self.done:
+                if self._step(out[written]):
+                    written += 1
         self.info.rows += written
         self.info.wall += time.perf_counter() - wall
         return written
@@ -131,6 +191,10 @@ class ReferenceRunner:
         t = k * m.dt
         specs = m.tasks
         q = np.concatenate([self._p, euler_from_rotation(self._R), self._joints])
+        diverged = state_divergence(q, t)
+        if diverged is not None:
+            self._stop(t, diverged)
+            return False
         obj_v = m.object_velocity
         obj = m.object_position if obj_v is None else m.object_position + obj_v * t
         true_state = State(robot, q, obj)
@@ -205,8 +269,9 @@ class ReferenceRunner:
         if lay.object is not None:
             row[lay.object] = obj
         self._k += 1
-        if not np.all(np.isfinite(zeta)):
-            self._stop(t, f"non-finite velocity zeta at t = {t:.4g} s")
+        diverged = divergence(row, lay, t)
+        if diverged is not None:
+            self._stop(t, diverged)
             return True
         if k < self._steps:
             self._p, self._R = se3_step(self._p, self._R, zeta[:6], m.dt)

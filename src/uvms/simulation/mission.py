@@ -100,6 +100,8 @@ Weight = Annotated[Num, Field(ge=MIN_WEIGHT, le=MAX_WEIGHT)]
 DampingParam = Annotated[Num, Field(ge=MIN_DAMPING, le=MAX_DAMPING)]
 
 Vec3 = tuple[Coord, Coord, Coord]
+#: A task's tolerance (``tasks[].tolerance``), in the row's file unit (m, deg, m^3): > 0.
+Tolerance = Annotated[Num, Field(gt=0.0, le=MAX_POSITION_M)]
 
 
 class _ProfileSchema(StrictModel):
@@ -144,6 +146,14 @@ class _TaskSchema(StrictModel):
     k2: Gain = 1.0
     profile: _ProfileSchema = _ProfileSchema()
     activation: _ActivationSchema = _ActivationSchema()
+    # The largest final error that counts as met, in the file's units of each row (m, deg,
+    # m^3): one number, or one per row; default uvms.simulation.summary.default_tolerance.
+    tolerance: list[Tolerance] | None = None
+
+    @field_validator("tolerance", mode="before")
+    @classmethod
+    def _one_or_per_row(cls, v: Any) -> Any:
+        return [v] if isinstance(v, int | float | str) else v
 
     @model_validator(mode="after")
     def _known_type(self) -> _TaskSchema:
@@ -314,6 +324,22 @@ class TaskSpec:
     activation: Activation = field(default_factory=Activation)
     #: The target is the object's position (``target = "object"``): it follows a moving object.
     follows_object: bool = False
+    #: Per row of the task, the largest final error that counts as met, in the row's file unit
+    #: (m, deg, m^3; :func:`uvms.simulation.summary.row_units`), or ``None`` for the defaults.
+    tolerance: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.task, Task):
+            raise InputError(f"task: expected a uvms task, got {type(self.task).__name__}")
+        if self.tolerance is not None:
+            tol = as_vector(self.tolerance, "tolerance")
+            if tol.shape[0] not in (1, self.task.dim) or not np.all(tol > 0):
+                raise InputError(
+                    f"tolerance: expected one number > 0 or {self.task.dim} (one per row of "
+                    f"{self.task.name!r}), got {tol.tolist()}"
+                )
+            full = np.broadcast_to(tol, (self.task.dim,))
+            object.__setattr__(self, "tolerance", tuple(float(v) for v in full))
 
 
 @dataclass(frozen=True, eq=False)
@@ -372,14 +398,41 @@ class Mission:
             raise InputError(f"saturation: expected 'levels' or 'uniform', got {self.saturation!r}")
         if self.method not in METHODS:
             raise ControlError(f"method: expected one of {', '.join(METHODS)}, got {self.method!r}")
+        for key in ("dt", "duration"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
+                raise InputError(f"{key}: expected a number of seconds, got {value!r}")
         if not (self.dt > 0 and math.isfinite(self.dt)):
             raise InputError(f"dt: expected a step > 0 s, got {self.dt}")
+        if not (math.isfinite(self.duration) and self.duration >= self.dt):
+            raise InputError(
+                f"duration: expected a finite time >= dt = {self.dt:g} s, got {self.duration}"
+            )
+        if self.duration / self.dt > MAX_STEPS:
+            raise InputError(
+                f"duration: {self.duration:g} s is more than the {MAX_STEPS:,} steps of "
+                f"dt = {self.dt:g} s a mission may have"
+            )
+        if not isinstance(self.tasks, tuple | list) or not self.tasks:
+            raise InputError(f"tasks: expected a sequence of TaskSpec, got {self.tasks!r}")
+        for i, spec in enumerate(self.tasks):
+            if not isinstance(spec, TaskSpec):
+                raise InputError(
+                    f"tasks[{i}]: expected a TaskSpec (uvms.simulation.mission.TaskSpec(task)), "
+                    f"got {type(spec).__name__}"
+                )
         names = [spec.task.name for spec in self.tasks]
         dupes = sorted({n for n in names if names.count(n) > 1})
         if dupes:
             raise InputError(f"tasks: duplicate task names {dupes}; give each a distinct 'name'")
         object.__setattr__(self, "q0", frozen(self.robot.check_q(self.q0, "q0")))
-        object.__setattr__(self, "object_position", frozen(np.array(self.object_position, float)))
+        position = as_vector(self.object_position, "object_position", 3)
+        if np.any(np.abs(position) > MAX_POSITION_M):
+            raise InputError(
+                f"object_position: expected coordinates within +-{MAX_POSITION_M:g} m, "
+                f"got {position.tolist()}"
+            )
+        object.__setattr__(self, "object_position", frozen(position))
         limits = (
             self.robot.velocity_limits if self.velocity_limits is None else self.velocity_limits
         )
@@ -463,9 +516,17 @@ def _task_from(
             f"loop of task {task.name!r} is unstable (its error grows by |1 - k2 dt| per "
             f"step); use k2 < {2.0 / m.dt_s:.3g} 1/s or a smaller dt_s",
         )
-    return TaskSpec(
-        task=task, profile=profile, activation=activation, follows_object=keys.follows_object
-    )
+    tolerance = spec.tolerance
+    try:
+        return TaskSpec(
+            task=task,
+            profile=profile,
+            activation=activation,
+            follows_object=keys.follows_object,
+            tolerance=None if tolerance is None else tuple(tolerance),
+        )
+    except InputError as exc:
+        raise ConfigError(str(exc).removeprefix("tolerance: "), key=key + ".tolerance") from None
 
 
 def _warn(path: str | None, key: str, message: str) -> None:

@@ -9,6 +9,7 @@ result does not depend on the chunking.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -16,17 +17,88 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uvms._validation import FloatArray
-from uvms.errors import InputError
+from uvms.errors import InputError, UnsupportedError
 from uvms.model.rotations import wrap_angle
 from uvms.simulation.layout import LogLayout
-from uvms.tasks import Heading, JointConfiguration
+from uvms.tasks import Heading, JointConfiguration, Task, VehicleAttitude
 
 if TYPE_CHECKING:
     from uvms.simulation.mission import Mission
 
-__all__ = ["YAW_TOLERANCE_DEG", "RunInfo", "StreamingSummary", "failure_reason", "settle_time"]
+__all__ = [
+    "DEFAULT_TOLERANCE",
+    "YAW_TOLERANCE_DEG",
+    "RunInfo",
+    "StreamingSummary",
+    "default_tolerance",
+    "failure_reason",
+    "row_units",
+    "settle_time",
+    "strict",
+    "task_outcome",
+    "yaw_target",
+]
 
 YAW_TOLERANCE_DEG = 1.0
+
+#: The file unit of every row of each task type whose file keys do not name one unit
+#: (``file_keys.unit``): the summary reports errors and tolerances in these units.
+_ROW_UNITS: dict[str, Callable[[int], tuple[str, ...]]] = {
+    "joint_configuration": lambda dim: ("deg",) * dim,
+    "joint_limits": lambda dim: ("deg",) * dim,
+    "grasper_orientation": lambda dim: ("deg",) * dim,
+    "grasper_pose": lambda dim: ("m",) * 3 + ("deg",) * 3,
+    "manipulability": lambda dim: ("m3",) * dim,
+}
+
+#: The default tolerance of a row by its unit (``"m"``: the mission's success_tolerance_m).
+DEFAULT_TOLERANCE = {"deg": YAW_TOLERANCE_DEG, "m3": 1e-4}
+
+
+def row_units(task: Task) -> tuple[str, ...]:
+    """The file unit of each row of ``task``: ``"m"``, ``"deg"`` or ``"m3"``.
+
+    Raises:
+        UnsupportedError: A task type that declares no unit (a new type must add its own).
+    """
+    unit = getattr(task.file_keys, "unit", "")
+    if unit in ("m", "deg"):
+        return (unit,) * task.dim
+    if task.type_name in _ROW_UNITS:
+        return _ROW_UNITS[task.type_name](task.dim)
+    raise UnsupportedError(
+        f"task type {task.type_name!r}: no file unit for its rows (uvms.simulation.summary)"
+    )
+
+
+def default_tolerance(task: Task, success_tolerance_m: float) -> tuple[float, ...]:
+    """Per row, the tolerance a task gets without a ``tolerance`` key: the mission's
+    ``success_tolerance_m`` for a length (m), 1 deg for an angle, 1e-4 m^3 for manipulability."""
+    return tuple(success_tolerance_m if u == "m" else DEFAULT_TOLERANCE[u] for u in row_units(task))
+
+
+def task_outcome(
+    task: Task, error_si: FloatArray, tolerance: tuple[float, ...], assigned: bool
+) -> tuple[list[float], bool]:
+    """A task's final error per row, in its file units, and whether it was met.
+
+    Args:
+        task: The task.
+        error_si: (dim,) its log columns at the last row: target minus value (m, rad, m^3), or
+            for an inequality task the signed margin (positive inside the bounds).
+        tolerance: (dim,) the largest final error that counts as met, file units.
+        assigned: Whether the task was ever assigned.
+
+    Returns:
+        The final error per row (file units; an inequality row's is its violation
+        ``max(0, -margin)``), and met: assigned, and ``|error| <= tolerance`` on every row.
+    """
+    units = row_units(task)
+    err = np.where(np.array(units) == "deg", np.degrees(error_si), error_si)
+    if task.bounds is not None:
+        err = np.maximum(0.0, -err)
+    met = assigned and bool(np.all(np.abs(err) <= np.asarray(tolerance)))
+    return [float(e) for e in err], met
 
 
 @dataclass
@@ -79,6 +151,22 @@ def failure_reason(
     return None
 
 
+def strict(value: Any) -> Any:
+    """``value`` with every non-finite float (in dicts and lists, recursively) made ``None``.
+
+    ``json.dumps(strict(summary), allow_nan=False)`` always succeeds: a summary holds no
+    ``NaN`` or ``Infinity``, which strict JSON has no literal for (a diverged run's last
+    values are ``null``).
+    """
+    if isinstance(value, dict):
+        return {k: strict(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict(v) for v in value]
+    if isinstance(value, float | np.floating) and not math.isfinite(value):
+        return None
+    return value
+
+
 class _SettleTracker:
     """The first time after which a condition holds for the rest of the rows, chunk by chunk."""
 
@@ -108,6 +196,30 @@ class _SettleTracker:
         return first_t if not self.any_bad else self.settle_t
 
 
+def _unmet(task: Task, err: list[float], tol: tuple[float, ...], assigned: bool) -> str:
+    """Why a task was not met, in words: never assigned, or its worst row against its
+    tolerance."""
+    if not assigned:
+        return f"{task.name} (never assigned)"
+    units = row_units(task)
+    worst = max(range(len(err)), key=lambda r: abs(err[r]) / tol[r])
+    name = task.components[worst] if len(task.components) == len(err) else str(worst + 1)
+    unit = " m^3" if units[worst] == "m3" else f" {units[worst]}"
+    what = "violation" if task.bounds is not None else "final error"
+    return f"{task.name} ({what} of {name} {abs(err[worst]):.4g}{unit} > {tol[worst]:g}{unit})"
+
+
+def yaw_target(mission: Mission) -> float | None:
+    """The yaw the summary's ``yaw_settle_time_s`` is about, rad: the target of the first
+    heading task, else the yaw of the first vehicle_attitude task's target (``None``: neither;
+    an inequality task has no target)."""
+    for kind, row in ((Heading, 0), (VehicleAttitude, 2)):
+        for spec in mission.tasks:
+            if isinstance(spec.task, kind) and spec.task.bounds is None:
+                return float(spec.task.target[row])
+    return None
+
+
 class StreamingSummary:
     """The reductions behind ``summary.json``, fed one chunk of log rows at a time.
 
@@ -119,8 +231,7 @@ class StreamingSummary:
     def __init__(self, mission: Mission, layout: LogLayout) -> None:
         self.mission = mission
         self.layout = layout
-        heading = [s.task for s in mission.tasks if isinstance(s.task, Heading)]
-        self._heading_target = float(heading[0].target[0]) if heading else None
+        self._heading_target = yaw_target(mission)
         self.rows = 0
         self._first_t = math.nan
         self._last: FloatArray | None = None
@@ -139,6 +250,11 @@ class StreamingSummary:
         """Account for the next rows (``chunk``, (k, columns))."""
         if chunk.shape[0] == 0:
             return
+        # the last row of a diverged run may hold inf: the summary says null, numpy says nothing
+        with np.errstate(over="ignore", invalid="ignore"):
+            self._update(chunk)
+
+    def _update(self, chunk: FloatArray) -> None:
         lay = self.layout
         t = chunk[:, lay.t]
         grasper = chunk[:, lay.grasper]
@@ -206,6 +322,21 @@ class StreamingSummary:
         reason = failure_reason(
             self._finite, pos_settle, m.success_tolerance_m, self._last_dist, self._min_dist
         )
+        final_error, met, tolerances = {}, {}, {}
+        unmet = []
+        for i, (spec, at) in enumerate(zip(m.tasks, info.activated_at, strict=True)):
+            task = spec.task
+            tol = spec.tolerance or default_tolerance(task, m.success_tolerance_m)
+            err, ok = task_outcome(task, self._last[self.layout.task_error(i)], tol, at is not None)
+            final_error[task.name], met[task.name], tolerances[task.name] = err, ok, list(tol)
+            if not ok:
+                unmet.append(_unmet(task, err, tol, at is not None))
+        out["task_final_error"] = final_error
+        out["task_tolerance"] = tolerances
+        out["task_met"] = met
+        if unmet:
+            tasks_reason = f"task{'s' if len(unmet) > 1 else ''} not met: {', '.join(unmet)}"
+            reason = tasks_reason if reason is None else f"{reason}; {tasks_reason}"
         if info.aborted_at is not None:
             out["aborted_at_s"] = info.aborted_at
             reason = info.abort_reason
@@ -215,4 +346,4 @@ class StreamingSummary:
         if info.backend_note is not None:
             out["backend_note"] = info.backend_note
         out.update(info.extra)
-        return out
+        return strict(out)

@@ -31,7 +31,9 @@ def write_result(
     existing ``folder`` (not atomically)."""
     folder = Path(folder)
     result.log.write_csv(folder / "log.csv")
-    (folder / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
+    (folder / "summary.json").write_text(
+        json.dumps(result.summary, indent=2, allow_nan=False) + "\n"
+    )
     if figures:
         save_mission_figures(result, folder)
     if html:

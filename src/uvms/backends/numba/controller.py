@@ -15,7 +15,8 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uvms._validation import FloatArray
+from uvms._config import MAX_CONFIGURATION
+from uvms._validation import FloatArray, far_component, refuse_complex
 from uvms.backends.numba import layout as L  # noqa: N812
 from uvms.backends.numba.layout import BAD_CODE, BAD_INPUT, BAD_REFERENCE, OK, SINGULAR
 from uvms.backends.numba.pack import Packed, pack_problem
@@ -29,7 +30,7 @@ from uvms.control.controller import check_method_and_tasks
 from uvms.control.damping import DEFAULT_RTOL, DampingRule, resolve_damping
 from uvms.control.pinv import check_rtol
 from uvms.errors import ControlError, InputError, SingularityError, UvmsError
-from uvms.model.robot import Robot
+from uvms.model.robot import Q_UNITS, Robot
 from uvms.model.rotations import PITCH_SINGULARITY_TOL
 from uvms.tasks.base import Task
 
@@ -46,7 +47,8 @@ def raise_for_status(status: int, q: FloatArray, where: str = "") -> None:
 
     Raises:
         SingularityError: :data:`SINGULAR` (an active task needs ``T(Theta)`` at pitch +-90).
-        InputError: :data:`BAD_INPUT` (a non-finite configuration).
+        InputError: :data:`BAD_INPUT` (a configuration not finite or beyond
+            ``MAX_CONFIGURATION``, as :meth:`uvms.Robot.check_q`).
         UvmsError: :data:`BAD_CODE` (a packing bug: never silent).
     """
     if status == OK:
@@ -58,7 +60,11 @@ def raise_for_status(status: int, q: FloatArray, where: str = "") -> None:
             f"(|cos(pitch)| = {abs(math.cos(pitch)):.2e} < {PITCH_SINGULARITY_TOL})"
         )
     if status == BAD_INPUT:
-        raise InputError(f"q: contains NaN or inf{where}: {np.asarray(q).tolist()}")
+        qv = np.asarray(q)
+        if np.all(np.isfinite(qv)):
+            problem = far_component(qv, "q", MAX_CONFIGURATION, Q_UNITS)
+            raise InputError(f"{problem}{where}")
+        raise InputError(f"q: contains NaN or inf{where}: {qv.tolist()}")
     if status == BAD_REFERENCE:
         raise InputError(f"sigma_d, sigma_dot_d: contain NaN or inf{where}")
     if status == BAD_CODE:
@@ -181,7 +187,13 @@ class NumbaController:
         Raises:
             InputError: If ``active`` does not have one entry per task (as the reference).
         """
-        act = np.asarray(active, dtype=np.float64)
+        refuse_complex(active, "active")
+        try:
+            act = np.asarray(active, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputError(
+                f"active: expected {len(self.tasks)} numbers (one per task), got {active!r}"
+            ) from None
         if act.shape != (len(self.tasks),):
             raise InputError(
                 f"active: expected {len(self.tasks)} entries (one per task), got shape "
@@ -191,6 +203,7 @@ class NumbaController:
 
     def _vec(self, x: ArrayLike, size: int, name: str) -> FloatArray:
         if type(x) is not np.ndarray or x.dtype != np.float64 or not x.flags.c_contiguous:
+            refuse_complex(x, name)
             try:
                 x = np.ascontiguousarray(x, dtype=np.float64)
             except (TypeError, ValueError):
@@ -321,6 +334,7 @@ class NumbaController:
         Raises:
             SingularityError, InputError: For the first state that is singular or not finite.
         """
+        refuse_complex(Q, "Q")
         try:
             Qa = np.ascontiguousarray(Q, dtype=np.float64)
         except (TypeError, ValueError):
@@ -355,7 +369,16 @@ class NumbaController:
         return Z
 
     def _per_state(self, x: ArrayLike | None, default: FloatArray, B: int, name: str) -> FloatArray:
-        arr = default if x is None else np.asarray(x, dtype=np.float64)
+        if x is None:
+            arr = default
+        else:
+            refuse_complex(x, name)
+            try:
+                arr = np.asarray(x, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise InputError(
+                    f"{name}: expected a numeric ({B}, {self._m}) or ({self._m},) array"
+                ) from None
         try:
             out: NDArray[np.float64] = np.ascontiguousarray(np.broadcast_to(arr, (B, self._m)))
         except ValueError:

@@ -68,7 +68,7 @@ from uvms.backends.numba.step import KERNELS, evaluate, solve
 from uvms.backends.numba.tasks import rotation_error
 from uvms.backends.numba.views import fview, fview2, iview
 from uvms.control.damping import DEFAULT_RTOL
-from uvms.simulation.loop import layout_of
+from uvms.simulation.loop import DIVERGENCE_BOUND, divergence, layout_of, state_divergence
 from uvms.simulation.mission import Mission
 from uvms.simulation.summary import RunInfo
 
@@ -95,7 +95,8 @@ SATURATION_CODES = {"levels": SAT_LEVELS, "uniform": SAT_UNIFORM}
 # -- why a run stopped ----------------------------------------------------------------------
 STOP_NONE = 0
 STOP_SINGULAR = 1  # an active task needed T(Theta) at pitch +-90 deg
-STOP_NONFINITE = 2  # a non-finite zeta
+STOP_DIVERGED = 2  # uvms.simulation.loop.divergence: a non-finite zeta, command or grasper
+STOP_DIVERGED_STATE = 5  # uvms.simulation.loop.state_divergence: q beyond DIVERGENCE_BOUND
 STOP_SINGULAR_START = 3  # ... at the very first step (the reference raises)
 STOP_BAD_CODE = 4  # a packing bug
 
@@ -298,6 +299,13 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
         euler_from_rotation(R, fview(q, 3, 3))
         for j in range(n):
             q[6 + j] = joints[j]
+        diverged = False  # the test of uvms.simulation.loop.state_divergence
+        for j in range(dof):
+            if not abs(q[j]) <= DIVERGENCE_BOUND:  # also NaN
+                diverged = True
+        if diverged:
+            si[SI_STOP] = STOP_DIVERGED_STATE
+            break
         for r in range(3):
             obj[r] = obj0[r] + objv[r] * t if moving else obj0[r]
         singular, ok = evaluate(q, obj, fp, ip, w)
@@ -442,12 +450,15 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw):  # type: ignore[no
                 row[lay[LO_OBJ] + r] = obj[r]
         written += 1
         si[SI_K] = k + 1
-        finite = True
+        diverged = False  # the test of uvms.simulation.loop.divergence
         for j in range(dof):
-            if not math.isfinite(zeta[j]):
-                finite = False
-        if not finite:
-            si[SI_STOP] = STOP_NONFINITE
+            if not (math.isfinite(zeta[j]) and math.isfinite(cmd[j])):
+                diverged = True
+        for r in range(3):
+            if not math.isfinite(g_true[r]):
+                diverged = True
+        if diverged:
+            si[SI_STOP] = STOP_DIVERGED
             break
         if k < steps:
             se3_step(p, R, zeta, dt, p2, R2)
@@ -631,10 +642,10 @@ class NumbaRunner:
         )
         self.info.wall += time.perf_counter() - wall
         self.info.rows += written
-        self._finish_chunk()
+        self._finish_chunk(out[written - 1] if written else None)
         return written
 
-    def _finish_chunk(self) -> None:
+    def _finish_chunk(self, last: FloatArray | None) -> None:
         at = self._sf_seg(SF_ACTIVATED)
         self.info.activated_at = [None if math.isnan(a) else float(a) for a in at]
         stop = int(self._si[SI_STOP])
@@ -653,9 +664,12 @@ class NumbaRunner:
             except Exception as exc:
                 self.info.aborted_at = t
                 self.info.abort_reason = f"representation singularity at t = {t:.4g} s: {exc}"
-        elif stop == STOP_NONFINITE:
+        elif stop == STOP_DIVERGED and last is not None:
             t = (k - 1) * self.mission.dt
             self.info.aborted_at = t
-            self.info.abort_reason = f"non-finite velocity zeta at t = {t:.4g} s"
+            self.info.abort_reason = divergence(last, self.layout, t)
+        elif stop == STOP_DIVERGED_STATE:
+            self.info.aborted_at = t
+            self.info.abort_reason = state_divergence(np.full(1, np.inf), t)
         else:
             raise_for_status(2, q)

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from numba import prange
 
+from uvms._config import MAX_CONFIGURATION
 from uvms.backends.numba._jit import jit
 from uvms.backends.numba.kinematics import chain_kinematics
 from uvms.backends.numba.layout import (
@@ -353,7 +354,7 @@ def solve(sigma_d, sigma_dot_d, act, singular, fp, ip, w, iw, zeta):  # type: ig
 def step_kernel(q, sigma_d, sigma_dot_d, act, obj, fp, ip, zeta, w, iw):  # type: ignore[no-untyped-def]
     """One control step into ``zeta`` (6+n,); returns a status code (:mod:`.layout`)."""
     for j in range(q.shape[0]):
-        if not math.isfinite(q[j]):
+        if not abs(q[j]) <= MAX_CONFIGURATION:  # also NaN (Robot.check_q)
             return BAD_INPUT
     for j in range(sigma_d.shape[0]):
         if not (math.isfinite(sigma_d[j]) and math.isfinite(sigma_dot_d[j])):
@@ -373,7 +374,7 @@ def step_default_kernel(q, fp, ip, zeta, w, iw):  # type: ignore[no-untyped-def]
     o_z = ip[FS + F_ZERO]
     o_a = ip[FS + F_ONES]
     for j in range(q.shape[0]):
-        if not math.isfinite(q[j]):
+        if not abs(q[j]) <= MAX_CONFIGURATION:  # also NaN (Robot.check_q)
             return BAD_INPUT
     singular, ok = evaluate(q, _ORIGIN, fp, ip, w)
     if not ok:
