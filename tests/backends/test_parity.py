@@ -39,7 +39,8 @@ STEP_TOL = 1e-10
 #: The methods with a compiled twin ("hqp" calls DAQP: NumPy only).
 COMPILED = tuple(METHOD_CODES)
 LOG_TOL = 1e-9
-ARM6 = Path(__file__).resolve().parents[1] / "data" / "arm6.toml"
+DATA = Path(__file__).resolve().parents[1] / "data"
+ARM6 = DATA / "arm6.toml"
 SKEW_ARM = Path(__file__).resolve().parents[1] / "data" / "skew_arm.toml"
 
 
@@ -578,3 +579,9 @@ def test_every_schema_field_is_covered() -> None:
 def test_each_schema_field_runs_alike_on_both_backends(field: str) -> None:
     for data in VARIATIONS[field]():
         assert_runs_agree(mission_from_dict(data))
+
+
+def test_the_limit_cycle_mission_runs_alike_on_both_backends() -> None:
+    # issue 10 reported 0.46 rad/s between the backends on a classical limit cycle; this
+    # reproduction (tests/data/limit_cycle.toml) agrees to LOG_TOL row by row
+    assert_runs_agree(uvms.load_mission(DATA / "limit_cycle.toml"))

@@ -1,6 +1,7 @@
 """The run summary (uvms.simulation.summary): always strict JSON, without floating-point
 warnings, whatever the rows hold; each task's final error and whether it was met, against a
-tolerance per task; success means every task met."""
+tolerance per task; success means every task met; a sustained sign-alternating zeta is
+reported as a limit cycle."""
 
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ from uvms.simulation.summary import (
 from uvms.tasks import TASK_TYPES, Depth, Heading
 
 MISSIONS = Path(str(resources.files("uvms") / "data" / "missions"))
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def test_strict_makes_every_non_finite_float_null_recursively() -> None:
@@ -128,3 +130,52 @@ def test_yaw_settle_time_uses_a_vehicle_attitude_task_s_yaw_target() -> None:
     settled = t >= result.summary["yaw_settle_time_s"]
     assert np.all(np.abs(np.degrees(yaw[settled]) - 20.0) < 1.0)
     assert np.abs(np.degrees(yaw[~settled][-1]) - 20.0) >= 1.0
+
+
+def _cycle_summary(zeta: np.ndarray, chunks: list[int]) -> object:
+    mission = uvms.load_mission("paper-grasp")
+    layout = layout_of(mission)
+    rows = np.zeros((zeta.shape[0], layout.width))
+    rows[:, layout.t] = np.arange(zeta.shape[0]) * 0.01
+    rows[:, layout.zeta] = zeta
+    acc = StreamingSummary(mission, layout)
+    for part in np.split(rows, np.cumsum(chunks)[:-1]):
+        acc.update(part)
+    return acc.summary(RunInfo(backend="numpy", activated_at=[0.0] * 4))["limit_cycle"]
+
+
+@pytest.mark.parametrize("chunks", [[100], [1] * 100, [31, 2, 1, 66], [29, 71]])
+def test_a_sustained_alternation_is_a_limit_cycle_whatever_the_chunking(chunks: list[int]) -> None:
+    zeta = np.zeros((100, 10))
+    zeta[30:, 7] = 0.2 * (-1.0) ** np.arange(70)  # dtheta_2 flips +-0.2 rad/s from row 30
+    zeta[:, 0] = np.linspace(0.0, 0.3, 100)  # a smooth ramp is no cycle
+    assert _cycle_summary(zeta, chunks) == {
+        "component": "dtheta_2",
+        "amplitude": pytest.approx(0.2),
+        "since_s": pytest.approx(0.29),  # the row before the first flip
+    }
+
+
+def test_an_alternation_that_stops_or_is_too_small_is_no_limit_cycle() -> None:
+    zeta = np.zeros((100, 10))
+    zeta[30:90, 7] = 0.2 * (-1.0) ** np.arange(60)  # stops 10 rows before the end
+    zeta[80:, 8] = 1e-4 * (-1.0) ** np.arange(20)  # below 1 % of the joint's rate limit
+    assert _cycle_summary(zeta, [100]) is None
+    zeta[95:, 7] = 0.2 * (-1.0) ** np.arange(5)  # shorter than LIMIT_CYCLE_STEPS
+    assert _cycle_summary(zeta, [50, 50]) is None
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_the_classical_method_flips_the_pitch_rate_of_the_conflicting_mission(
+    backend: str,
+) -> None:
+    mission = uvms.load_mission(DATA / "limit_cycle.toml")
+    s = uvms.simulate(mission, backend=backend).summary
+    cycle = s["limit_cycle"]
+    assert cycle is not None and cycle["component"] == "q"
+    assert cycle["amplitude"] == pytest.approx(math.radians(30.0))  # the pitch-rate limit
+    assert cycle["since_s"] == pytest.approx(1.24)
+    assert (
+        uvms.simulate(mission.with_method("augmented"), backend=backend).summary["limit_cycle"]
+        is None
+    )

@@ -27,6 +27,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_TOLERANCE",
+    "LIMIT_CYCLE_FRACTION",
+    "LIMIT_CYCLE_STEPS",
     "YAW_TOLERANCE_DEG",
     "RunInfo",
     "StreamingSummary",
@@ -209,6 +211,77 @@ def _unmet(task: Task, err: list[float], tol: tuple[float, ...], assigned: bool)
     return f"{task.name} ({what} of {name} {abs(err[worst]):.4g}{unit} > {tol[worst]:g}{unit})"
 
 
+#: A limit cycle is a sign-alternating step-to-step change of a zeta component sustained over
+#: at least this many steps, to the end of the run...
+LIMIT_CYCLE_STEPS = 20
+#: ... with every change larger than this fraction of the component's velocity limit (of 1,
+#: in m/s or rad/s, when the limit is infinite).
+LIMIT_CYCLE_FRACTION = 0.01
+
+
+class _LimitCycleTracker:
+    """The trailing run of sign-alternating changes of each zeta component, chunk by chunk.
+
+    With ``d_k = zeta_k - zeta_(k-1)``, step ``k`` alternates when ``|d_k|`` and ``|d_(k-1)|``
+    both exceed the threshold and have opposite signs. The tracker keeps, per component, how
+    many steps at the end alternate (``run``), the time of the first row of that oscillation
+    (``since``) and the largest ``|d|`` in it (``peak``: twice the amplitude).
+    """
+
+    def __init__(self, threshold: FloatArray) -> None:
+        self.threshold = threshold
+        dof = threshold.shape[0]
+        self.tail_z = np.empty((0, dof))  # the last (up to) two rows of zeta
+        self.tail_t = np.empty(0)
+        self.run = np.zeros(dof, dtype=np.int64)
+        self.since = np.full(dof, math.nan)
+        self.peak = np.zeros(dof)
+
+    def update(self, t: FloatArray, zeta: FloatArray) -> None:
+        z = np.vstack([self.tail_z, zeta])
+        tt = np.concatenate([self.tail_t, t])
+        new = zeta.shape[0]
+        if z.shape[0] >= 3:
+            d = np.diff(z, axis=0)  # d[i] = z[i+1] - z[i]
+            big = np.abs(d) > self.threshold
+            alt = big[1:] & big[:-1] & (np.sign(d[1:]) == -np.sign(d[:-1]))  # row i + 2 of z
+            alt = alt[-new:] if alt.shape[0] > new else alt
+            n = alt.shape[0]
+            first = z.shape[0] - n  # the z row of alt[0]
+            for j in range(z.shape[1]):
+                col = alt[:, j]
+                breaks = np.flatnonzero(~col)
+                if breaks.size == 0:
+                    if self.run[j] == 0:
+                        self.since[j] = tt[first - 2]
+                    self.run[j] += n
+                    self.peak[j] = max(self.peak[j], float(np.max(np.abs(d[first - 2 :, j]))))
+                    continue
+                start = int(breaks[-1]) + 1  # first alternating index of the trailing run
+                self.run[j] = n - start
+                if self.run[j]:
+                    row = first + start  # the z row of the run's first alternation
+                    self.since[j] = tt[row - 2]
+                    self.peak[j] = float(np.max(np.abs(d[row - 2 :, j])))
+                else:
+                    self.peak[j] = 0.0
+        self.tail_z = z[-2:].copy()
+        self.tail_t = tt[-2:].copy()
+
+    def result(self, names: tuple[str, ...], limits: FloatArray) -> dict[str, Any] | None:
+        """``{component, amplitude, since_s}`` of the strongest sustained cycle, or ``None``."""
+        sustained = np.flatnonzero(self.run >= LIMIT_CYCLE_STEPS)
+        if sustained.size == 0:
+            return None
+        scale = np.where(np.isfinite(limits), limits, 1.0)
+        j = int(sustained[np.argmax(self.peak[sustained] / scale[sustained])])
+        return {
+            "component": names[j],
+            "amplitude": float(self.peak[j] / 2),
+            "since_s": float(self.since[j]),
+        }
+
+
 def yaw_target(mission: Mission) -> float | None:
     """The yaw the summary's ``yaw_settle_time_s`` is about, rad: the target of the first
     heading task, else the yaw of the first vehicle_attitude task's target (``None``: neither;
@@ -245,6 +318,9 @@ class StreamingSummary:
         self._max_cmd = -math.inf
         self._min_scale = math.inf
         self._finite = True
+        limits = np.asarray(mission.velocity_limits, dtype=np.float64)
+        threshold = LIMIT_CYCLE_FRACTION * np.where(np.isfinite(limits), limits, 1.0)
+        self._cycle = _LimitCycleTracker(threshold)
 
     def update(self, chunk: FloatArray) -> None:
         """Account for the next rows (``chunk``, (k, columns))."""
@@ -278,6 +354,7 @@ class StreamingSummary:
         self._finite = self._finite and bool(np.all(np.isfinite(chunk)))
         self._min_dist = min(self._min_dist, float(np.min(dist)))
         self._last_dist = float(dist[-1])
+        self._cycle.update(t, chunk[:, lay.zeta])
         self._last = chunk[-1].copy()
         self.rows += chunk.shape[0]
 
@@ -331,6 +408,10 @@ class StreamingSummary:
             final_error[task.name], met[task.name], tolerances[task.name] = err, ok, list(tol)
             if not ok:
                 unmet.append(_unmet(task, err, tol, at is not None))
+        zeta_names = self.layout.columns[self.layout.zeta]
+        out["limit_cycle"] = self._cycle.result(
+            zeta_names, np.asarray(m.velocity_limits, dtype=np.float64)
+        )
         out["task_final_error"] = final_error
         out["task_tolerance"] = tolerances
         out["task_met"] = met
