@@ -9,6 +9,8 @@ import pytest
 from uvms._validation import as_matrix, as_vector, far_component
 from uvms.errors import InputError
 
+pytestmark = pytest.mark.tried("summaries")
+
 
 @pytest.mark.parametrize(
     "value", [np.array([1.0, 2.0 + 0.5j]), [1.0, 2j], np.zeros(2, dtype=np.complex128)]

@@ -328,6 +328,7 @@ def test_the_row_activations_and_reset_agree_on_both_backends(method: str) -> No
         assert band == 1.0 and band_after_reset == 0.0
 
 
+@pytest.mark.tried("summaries")
 @pytest.mark.parametrize(
     ("call", "match"),
     [

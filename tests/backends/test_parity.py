@@ -581,6 +581,7 @@ def test_each_schema_field_runs_alike_on_both_backends(field: str) -> None:
         assert_runs_agree(mission_from_dict(data))
 
 
+@pytest.mark.tried("summaries")
 def test_the_limit_cycle_mission_runs_alike_on_both_backends() -> None:
     # issue 10 reported 0.46 rad/s between the backends on a classical limit cycle; this
     # reproduction (tests/data/limit_cycle.toml) agrees to LOG_TOL row by row

@@ -11,6 +11,8 @@ import pytest
 import uvms
 from uvms.tasks import GrasperPosition
 
+pytestmark = pytest.mark.tried("summaries")
+
 ROBOT = uvms.load_robot("robcutt2")
 
 

@@ -1,4 +1,4 @@
-"""docs/robustness-tried-and-held.md: its table is what tools/count_tried_and_held.py prints."""
+"""docs/robustness.md, section 7: its table is what tools/count_tried_and_held.py prints."""
 
 from __future__ import annotations
 
@@ -42,5 +42,6 @@ def test_every_kind_has_cases() -> None:
         "signals",
         "cluster addresses",
         "numeric extremes",
+        "summaries",
     }
     assert all(n > 0 for n in counts.values()), counts

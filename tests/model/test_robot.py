@@ -479,6 +479,7 @@ def test_vehicle_size_defaults_to_robcutt_like_box_and_is_stored() -> None:
     np.testing.assert_array_equal(robot.vehicle_size, [0.457, 0.575, 0.254])
 
 
+@pytest.mark.tried("summaries")
 @pytest.mark.parametrize("big", [1e308, -1e10])
 def test_a_finite_but_huge_configuration_is_an_input_error_not_an_inf_result(big: float) -> None:
     from uvms import load_robot
@@ -490,6 +491,7 @@ def test_a_finite_but_huge_configuration_is_an_input_error_not_an_inf_result(big
         robot.check_q(q)
 
 
+@pytest.mark.tried("summaries")
 def test_a_complex_configuration_is_refused_not_truncated() -> None:
     from uvms import load_robot
 

@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 
 from tools.robustness.records import load_records
-from tools.robustness.render import render
+from tools.robustness.render import render, tried_and_held_of
 from tools.robustness.report import FIG_DIR
 from tools.robustness.scenarios import DISTURBANCE_CASES, TARGET_CASES
 from tools.robustness.singularity import CASES, RULES
@@ -33,7 +33,8 @@ def long_run() -> dict[str, Any]:
 def test_the_committed_report_is_the_render_of_the_committed_records(
     records: dict[str, Any], long_run: dict[str, Any]
 ) -> None:
-    assert render(records, long_run) == (DOCS / "robustness.md").read_text()
+    committed = (DOCS / "robustness.md").read_text()
+    assert render(records, long_run, tried_and_held_of(committed)) == committed
 
 
 def test_the_committed_records_are_a_full_run_of_every_case(records: dict[str, Any]) -> None:

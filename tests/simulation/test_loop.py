@@ -17,6 +17,8 @@ from tools.robustness.singularity import CASES, case_mission
 from uvms.simulation.loop import DIVERGENCE_BOUND, divergence, layout_of, state_divergence
 from uvms.simulation.simulate import simulate
 
+pytestmark = pytest.mark.tried("summaries")
+
 DATA = Path(__file__).resolve().parents[1] / "data"
 BACKENDS = ("numpy", "numba")
 

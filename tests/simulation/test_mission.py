@@ -508,6 +508,7 @@ def test_a_bundled_name_with_a_suffix_is_a_path_and_the_message_says_so(tmp_path
         mission_from_dict(data, path=str(tmp_path / "m.toml"))
 
 
+@pytest.mark.tried("summaries")
 @pytest.mark.parametrize(
     ("changes", "match"),
     [
@@ -531,6 +532,7 @@ def test_a_mission_built_in_python_with_bad_values_is_an_input_error(
         replace(mission, **changes)
 
 
+@pytest.mark.tried("summaries")
 def test_a_task_spec_of_none_is_an_input_error() -> None:
     from uvms.simulation.mission import TaskSpec
 
@@ -538,6 +540,7 @@ def test_a_task_spec_of_none_is_an_input_error() -> None:
         TaskSpec(None)  # type: ignore[arg-type]
 
 
+@pytest.mark.tried("summaries")
 @pytest.mark.parametrize(
     ("tolerance", "match"),
     [
@@ -554,6 +557,7 @@ def test_a_bad_task_tolerance_is_a_config_error_naming_the_key(tolerance: Any, m
         mission_from_dict(data)
 
 
+@pytest.mark.tried("summaries")
 def test_a_task_tolerance_is_one_number_or_one_per_row() -> None:
     data = _paper_dict()
     data["tasks"][1]["tolerance"] = 0.05

@@ -28,6 +28,8 @@ from uvms.simulation.summary import (
 )
 from uvms.tasks import TASK_TYPES, Depth, Heading
 
+pytestmark = pytest.mark.tried("summaries")
+
 MISSIONS = Path(str(resources.files("uvms") / "data" / "missions"))
 DATA = Path(__file__).resolve().parents[1] / "data"
 

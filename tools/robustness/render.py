@@ -55,8 +55,25 @@ def _blowup(data: Data) -> float:
     return num(data["meta"]["blowup_zeta"])
 
 
-def render(data: Data, long_run: Data | None) -> str:
-    """The text of ``docs/robustness.md`` from the records (and the long run, if measured)."""
+#: The lines around the "Tried and held" section, whose text render() keeps as it is given
+#: (its table is written by tools/count_tried_and_held.py, from the tests).
+TRIED_BEGIN = "<!-- tried-and-held section: kept by tools/robustness/render.py -->"
+TRIED_END = "<!-- /tried-and-held section -->"
+
+
+def tried_and_held_of(text: str) -> str:
+    """The "Tried and held" section of a rendered report, its marker lines included ("" if
+    it has none)."""
+    if TRIED_BEGIN not in text:
+        return ""
+    start, end = text.index(TRIED_BEGIN), text.index(TRIED_END) + len(TRIED_END)
+    return text[start:end]
+
+
+def render(data: Data, long_run: Data | None, tried_and_held: str = "") -> str:
+    """The text of ``docs/robustness.md`` from the records (and the long run, if measured),
+    with the "Tried and held" section ``tried_and_held`` (:func:`tried_and_held_of` of the
+    committed report) placed as it is."""
     body = [
         "# Robustness",
         "",
@@ -79,6 +96,8 @@ def render(data: Data, long_run: Data | None) -> str:
         *_disturbance_section(data),
         *_bad_input_section(data),
         *_long_run_section(long_run),
+        *_limit_cycle_section(),
+        *([tried_and_held, ""] if tried_and_held else []),
         f"_Report generated in {num(data['meta']['wall_s']):.0f} s._",
         "",
     ]
@@ -564,3 +583,44 @@ def _long_run_section(long_run: Data | None) -> list[str]:
             "",
         ]
     return lines
+
+
+def _limit_cycle_section() -> list[str]:
+    """Section 6: what a limit cycle is, how the summary reports it, and the classical case."""
+    return [
+        "## 6. Limit cycles",
+        "",
+        "A run can end in a sustained oscillation instead of at rest: the summary's "
+        "`limit_cycle` is `null`, or `{component, amplitude, since_s}` when one component of "
+        "zeta changes sign from step to step (each change above 1 % of its velocity limit) over "
+        "at least the last 20 steps (`uvms.simulation.summary.LIMIT_CYCLE_STEPS`, chunk by "
+        "chunk like every other reduction). `amplitude` is half the largest step-to-step "
+        "change (m/s or rad/s) and `since_s` the time the oscillation began.",
+        "",
+        "`tests/data/limit_cycle.toml` reproduces the case of issue 10: a 3-joint arm "
+        "(`tests/data/arm3.toml`, 0.55 m reach) at dt = 0.02 s, the grasper (priority 1) sent "
+        "to an object 2 m from the origin and the vehicle (priority 2) asked to stay at the "
+        "origin. Both cannot hold, so the arm ends stretched toward the object, its elbow at "
+        "0 deg. Under the classical method the pitch rate then flips between +30 and -30 "
+        "deg/s (its limit), and the shoulder and elbow rates by about 1 and 1.5 rad/s, every "
+        "step from t = 1.24 s to the end (`limit_cycle = {component: q, amplitude: 0.524, "
+        "since_s: 1.24}`); under paper, augmented and icat it does not happen "
+        "(`limit_cycle = null`).",
+        "",
+        "Why classical: its second level inverts `J_2 P_1`, the vehicle-position Jacobian "
+        "restricted to the null space of the grasper task. With the arm stretched, that "
+        "product loses rank in the direction that folds or unfolds the elbow, and the elbow "
+        "angle alternates across the stretched pose (between +0.1 and -0.7 deg) while the "
+        "rates flip: each step's command carries the elbow to the other side, where the "
+        "command reverses. It behaves as a switching law, not as a gain that is too high for "
+        "the step: a smaller step shrinks the oscillation without removing it (the largest "
+        "joint-rate flip is 1.46 rad/s at dt = 0.02 s, 0.99 at 0.01 s and 0.63 at 0.005 s). "
+        "The velocity limits then clip the pitch rate, so the log shows it at +-30 deg/s. "
+        "The cure is a method that does not invert the projected Jacobian at that rank loss "
+        "(paper, augmented or icat here), or tasks that do not conflict.",
+        "",
+        "The two backends agree on this run to round-off (largest log difference 5e-13, "
+        "`tests/backends/test_parity.py`): the 0.46 rad/s difference issue 10 reported is not "
+        "present on the current code; the test keeps it so.",
+        "",
+    ]

@@ -31,7 +31,7 @@ from tools.robustness.bad_input import MISSION_CASES, ROBOT_CASES, check_case
 from tools.robustness.figures import plot_scenarios, plot_singularity
 from tools.robustness.monitor import BOUND_RTOL
 from tools.robustness.records import Data, load_records, save_records
-from tools.robustness.render import render
+from tools.robustness.render import render, tried_and_held_of
 from tools.robustness.scenarios import (
     CAMPAIGN_DT,
     DISTURBANCE_CASES,
@@ -193,8 +193,11 @@ def rerender(docs: Path, refresh_bad_input: bool = False) -> Path:
         save_records(records, data)
     long_run = figs / "long_run.json"
     # the text is rendered from the file as written, so it is what a reader of it gets
-    text = render(load_records(records), load_records(long_run) if long_run.exists() else None)
     out = docs / "robustness.md"
+    kept = tried_and_held_of(out.read_text()) if out.exists() else ""
+    text = render(
+        load_records(records), load_records(long_run) if long_run.exists() else None, kept
+    )
     out.write_text(text)
     return out
 
