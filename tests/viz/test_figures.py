@@ -208,3 +208,30 @@ def test_compare_figure_needs_results(tmp_path: Path) -> None:
     with pytest.raises(InputError):
         compare_figure({}, tmp_path / "x.png")
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.tried("summaries")
+def test_compare_figure_marks_a_run_that_stopped_early(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from tools.robustness.singularity import CASES, case_mission
+
+    pitch = case_mission(next(c for c in CASES if c.name == "pitch-to-minus-90"))
+    full = dataclasses.replace(pitch, duration=2.0)  # ends before the singularity
+    results = {"stops": sim.simulate(pitch), "full": sim.simulate(full)}
+    assert "aborted_at_s" in results["stops"].summary
+    assert "aborted_at_s" not in results["full"].summary
+    figs: list[Figure] = []
+
+    def keep(fig: Figure, path: Path) -> Path:
+        figs.append(fig)
+        return Path(path)
+
+    monkeypatch.setattr(figures_module, "save_figure", keep)
+    compare_figure(results, tmp_path / "c.png")
+    ax = figs[0].axes[0]
+    marks = [a for a in ax.get_children() if a.get_gid() == "stopped:stops"]
+    assert len(marks) == 2  # the dotted line at the stop time and the cross
+    assert not [a for a in ax.get_children() if a.get_gid() == "stopped:full"]
+    labels = [t.get_text() for t in figs[0].legends[0].get_texts()]
+    assert labels == ["stops (stopped at 5.24 s)", "full"]

@@ -22,6 +22,7 @@ from uvms.simulation.simulate import simulate
 
 COLUMNS: tuple[tuple[str, str], ...] = (
     ("method", "method"),
+    ("outcome", "outcome"),
     ("yaw_settle_time_s", "yaw settle (s)"),
     ("position_settle_time_s", "grasper settle (s)"),
     ("final_grasper_error_m", "final grasper error (m)"),
@@ -33,6 +34,18 @@ COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
+def outcome(summary: dict[str, Any]) -> str:
+    """A run's outcome in words: ``"success"``, ``"stopped at t = ... s: <reason>"`` for a run
+    that ended early, or ``"failed: <reason>"``."""
+    reason = summary.get("failure_reason")
+    stopped = summary.get("aborted_at_s")
+    if stopped is not None:
+        return f"stopped at t = {stopped:.4g} s: {reason}"
+    if summary.get("success"):
+        return "success"
+    return f"failed: {reason}"
+
+
 def comparison_rows(results: dict[str, Result]) -> list[dict[str, Any]]:
     """One row of comparison numbers per method."""
     rows = []
@@ -41,6 +54,7 @@ def comparison_rows(results: dict[str, Result]) -> list[dict[str, Any]]:
         joint = s.get("final_joint_error_deg")
         row = {k: s.get(k) for k, _ in COLUMNS}
         row["method"] = method
+        row["outcome"] = outcome(s)
         row["max_final_joint_error_deg"] = None if joint is None else float(np.max(np.abs(joint)))
         rows.append(row)
     return rows
@@ -51,7 +65,7 @@ def _fmt(value: Any) -> str:
         return "-"
     if isinstance(value, float):
         return f"{value:.3g}"
-    return str(value)
+    return str(value).replace("|", "\\|")  # a reason may not end the markdown cell
 
 
 def markdown_table(rows: list[dict[str, Any]]) -> str:

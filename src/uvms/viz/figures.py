@@ -704,11 +704,36 @@ def _error_groups(task: Task) -> list[tuple[str, list[str], bool]]:
     return [(task.name, comps, bool(ang))]
 
 
+def _mark_stop(ax: Any, res: Result, shown: FloatArray, color: str, run_label: str) -> None:
+    """Mark where a run that stopped early ends: a cross at its last value and a dotted line
+    at its stop time, in the run's colour (gid ``"stopped:<label>"``)."""
+    stopped = res.summary.get("aborted_at_s")
+    if stopped is None:
+        return
+    ax.axvline(stopped, color=color, linestyle=":", linewidth=1.2, gid=f"stopped:{run_label}")
+    finite = np.flatnonzero(np.isfinite(shown))
+    if finite.size:
+        last = int(finite[-1])
+        ax.plot(
+            res.log["t"][last],
+            shown[last],
+            marker="x",
+            markersize=9,
+            markeredgewidth=2,
+            color=color,
+            linestyle="none",
+            gid=f"stopped:{run_label}",
+        )
+
+
 def compare_figure(results: Mapping[str, Result], path: str | Path) -> Path:
     """Overlay the task-error norms of several runs of one mission (e.g. one per method).
 
     One panel per task (a task mixing metres and radians gets one panel per unit): the
-    Euclidean norm of the task's error, in m or deg, vs time, while the task is assigned.
+    Euclidean norm of the task's error, in m or deg, vs time, while the task is assigned. A
+    run that stopped early (``aborted_at_s`` in its summary) is marked where it stopped: a
+    dotted line at that time and a cross at its last value, and "(stopped at t s)" after its
+    label in the legend.
     The y axis is logarithmic when the errors span more than two decades. Written atomically.
 
     Args:
@@ -771,7 +796,12 @@ def compare_figure(results: Mapping[str, Result], path: str | Path) -> Path:
                     alpha=0.9,
                     label=run_label,
                 )
-                handles.setdefault(run_label, line)
+                stopped = res.summary.get("aborted_at_s")
+                legend = (
+                    run_label if stopped is None else f"{run_label} (stopped at {stopped:.4g} s)"
+                )
+                handles.setdefault(legend, line)
+                _mark_stop(ax, res, shown, color, run_label)
                 pos = shown[np.isfinite(shown) & (shown > 0)]
                 if pos.size:
                     peaks.append(float(pos.max()))
