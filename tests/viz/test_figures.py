@@ -178,13 +178,66 @@ def test_fig6_joint_targets_dashed(result: Result, figures: dict[str, Figure]) -
     np.testing.assert_allclose(sorted(dashed), sorted([0.0, 45.0, -60.0, 0.0]))
 
 
-def test_missing_tasks_get_a_note(partial_result: Result) -> None:
-    figs = mission_figures(partial_result)
-    fig5 = figs["fig5_task_errors"]
-    text = _texts(fig5)
-    assert text.count("not in this mission") == 2
+def test_a_plan_that_is_not_the_papers_gets_one_fig5_panel_per_task(
+    partial_result: Result,
+) -> None:
+    fig5 = mission_figures(partial_result)["fig5_task_errors"]
+    shown = [ax for ax in fig5.axes if ax.get_visible()]
+    assert [ax.get_title(loc="left") for ax in shown] == [
+        "(a) 1. errors of heading",
+        "(b) 2. errors of grasper_position",
+    ]
+    assert "not in this mission" not in _texts(fig5)
     for label in _labels(fig5):
         assert "(m" in label or "(deg" in label or "(s" in label, label
+
+
+@pytest.mark.tried("summaries")
+def test_fig5_draws_every_task_of_the_mission_in_its_units() -> None:
+    from uvms.tasks import Depth, GrasperOrientation, VehiclePosition
+
+    mission = sim.load_mission("paper-grasp")
+    extra = (
+        sim.TaskSpec(Depth([1.2])),
+        sim.TaskSpec(GrasperOrientation([0.0, 0.2, 0.5])),
+        sim.TaskSpec(
+            VehiclePosition(
+                [0.0, 0.0, 0.0],
+                name="hold",
+                lower=[-1.0, -1.0, -1.0],
+                upper=[1.0, 1.0, 1.0],
+                buffer=0.2,
+            )
+        ),
+    )
+    run = sim.simulate(dataclasses.replace(mission, duration=0.3, tasks=mission.tasks + extra))
+    fig5 = mission_figures(run)["fig5_task_errors"]
+    shown = [ax for ax in fig5.axes if ax.get_visible()]
+    titles = [ax.get_title(loc="left") for ax in shown]
+    assert titles == [
+        "(a) 1. errors of heading",
+        "(b) 2. errors of grasper_position",
+        "(c) 3. errors of roll_pitch",
+        "(d) 4. errors of joint_configuration",
+        "(e) 5. errors of depth",
+        "(f) 6. errors of grasper_orientation",
+        "(g) 7. margins of hold",
+    ]
+    ylabels = [ax.get_ylabel() for ax in shown]
+    assert ylabels[4] == "error (m)" and ylabels[5] == "error (deg)"
+    assert ylabels[6] == "margin (m)"
+    depth = shown[4].get_lines()[0].get_ydata()
+    np.testing.assert_allclose(depth, run.log["err_depth_z"])
+
+
+def test_the_paper_plan_keeps_the_papers_four_fig5_panels(figures: dict[str, Figure]) -> None:
+    titles = [ax.get_title(loc="left") for ax in figures["fig5_task_errors"].axes]
+    assert titles == [
+        "(a) Error of yaw",
+        "(b) Errors of end grasper position",
+        "(c) Errors of roll and pitch",
+        "(d) Errors of joint angles",
+    ]
 
 
 # -- comparison ------------------------------------------------------------------------------

@@ -519,13 +519,32 @@ def _panel_task(result: Result, panel: _Panel) -> tuple[Task, list[str]] | None:
     return None
 
 
-def figure_task_errors(result: Result) -> Figure:
-    """Fig. 5: task errors ``sigma_d - sigma``: (a) yaw, (b) grasper position, (c) roll and
-    pitch, (d) joint angles; degrees for angles, metres for positions.
+#: The task types of the paper's plan: a mission of exactly these gets the paper's layout.
+_PAPER_PLAN = {Heading, GrasperPosition, RollPitch, JointConfiguration}
 
-    Tasks are found by type in the mission's plan; a dotted vertical line marks when the joint
-    configuration task (and any other task assigned after the start) was assigned.
+
+def _has_paper_plan(result: Result) -> bool:
+    """Whether the mission's plan is the paper's four equality tasks, one of each type."""
+    tasks = [spec.task for spec in result.mission.tasks]
+    return (
+        len(tasks) == len(_PAPER_PLAN)
+        and {type(task) for task in tasks} == _PAPER_PLAN
+        and all(task.bounds is None for task in tasks)
+    )
+
+
+def figure_task_errors(result: Result) -> Figure:
+    """Fig. 5: the errors ``sigma_d - sigma`` of the mission's tasks.
+
+    A mission whose plan is the paper's (one heading, grasper position, roll-pitch and joint
+    configuration task, all equalities) gets the paper's four panels: (a) yaw, (b) grasper
+    position, (c) roll and pitch, (d) joint angles, and a dotted vertical line where the joint
+    configuration task (and any other task assigned after the start) was assigned. Any other
+    plan gets one panel per task, by priority (:func:`figure_task_errors_per_task`). Degrees
+    for angles, metres for positions.
     """
+    if not _has_paper_plan(result):
+        return figure_task_errors_per_task(result)
     log = result.log
     t = log["t"]
     robot = result.mission.robot
@@ -568,6 +587,61 @@ def figure_task_errors(result: Result) -> Figure:
         ax.legend(loc="best")
     for ax in axes[0]:
         ax.set_xlabel("")
+    fig.suptitle("Fig. 5 — Errors of tasks  (σ_d − σ)")
+    return fig
+
+
+def figure_task_errors_per_task(result: Result) -> Figure:
+    """Fig. 5 for any plan: one panel per task, by priority (a task mixing metres and degrees,
+    ``grasper_pose``, gets one panel per unit), each component's error ``sigma_d - sigma`` in
+    the file's units (m, deg, m^3) against time, or for an inequality task its margins
+    (positive inside the bounds); a dotted line marks a task assigned after the start."""
+    from uvms.simulation.summary import row_units
+
+    log = result.log
+    t = log["t"]
+    robot = result.mission.robot
+    panels: list[tuple[int, Task, str, list[int]]] = []
+    for priority, spec in enumerate(result.mission.tasks, start=1):
+        units = row_units(spec.task)
+        for unit in dict.fromkeys(units):  # in order of first appearance
+            rows = [r for r, u in enumerate(units) if u == unit]
+            panels.append((priority, spec.task, unit, rows))
+    ncols = 1 if len(panels) == 1 else 2
+    nrows = math.ceil(len(panels) / ncols)
+    fig = new_figure(10.0, 3.1 * nrows + 0.6)
+    axes = np.atleast_1d(fig.subplots(nrows, ncols, sharex=True, squeeze=False)).ravel()
+    for k, (ax, (priority, task, unit, rows)) in enumerate(zip(axes, panels, strict=False)):
+        inequality = task.bounds is not None
+        prefix = "margin" if inequality else "err"
+        comps = [task.components[r] for r in rows]
+        values = log[[f"{prefix}_{task.name}_{c}" for c in comps]]
+        if unit == "deg":
+            values = np.degrees(values)
+        colors = JOINT_COLORS if isinstance(task, JointConfiguration) else XYZ_COLORS
+        for i, comp in enumerate(comps):
+            ax.plot(
+                t,
+                values[:, i],
+                color=colors[i % len(colors)],
+                label=_component_label(comp, robot.joint_names),
+            )
+        ax.axhline(0.0, color="black", linewidth=0.6, alpha=0.5)
+        own = _assigned_at(result, task)
+        if own is not None and own > 0:
+            _mark_assignment(ax, own, f"assigned ({own:.2f} s)")
+        split = len(set(row_units(task))) > 1
+        what = f"{task.name} ({unit})" if split else task.name
+        kind = "margins" if inequality else "errors"
+        ax.set_title(f"({chr(ord('a') + k)}) {priority}. {kind} of {what}", loc="left")
+        shown = "m³" if unit == "m3" else unit
+        ax.set_ylabel(f"{'margin' if inequality else 'error'} ({shown})")
+        _time_axis(ax, t)
+        if k + ncols < len(panels):
+            ax.set_xlabel("")
+        ax.legend(loc="best")
+    for ax in axes[len(panels) :]:
+        ax.set_visible(False)
     fig.suptitle("Fig. 5 — Errors of tasks  (σ_d − σ)")
     return fig
 
