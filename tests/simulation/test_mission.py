@@ -522,6 +522,7 @@ def test_a_bundled_name_with_a_suffix_is_a_path_and_the_message_says_so(tmp_path
         ({"tasks": ()}, r"^tasks: expected a sequence of TaskSpec"),
         ({"object_position": [1e308, 0.0, 0.0]}, r"^object_position: expected coordinates"),
         ({"object_position": [np.nan, 0.0, 0.0]}, r"^object_position: contains NaN or inf"),
+        ({"q0": [5e7] + [0.0] * 9}, r"^q0: q0\[0\] = 5e\+07 is beyond \+-1e\+07"),
     ],
 )
 def test_a_mission_built_in_python_with_bad_values_is_an_input_error(

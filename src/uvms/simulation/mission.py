@@ -35,7 +35,7 @@ from uvms._config import (
     read_named_toml,
     validate,
 )
-from uvms._validation import FloatArray, as_vector, frozen
+from uvms._validation import FloatArray, as_vector, far_component, frozen
 from uvms.control.damping import DAMPING_NAMES, DampingRule, resolve_damping
 from uvms.control.priority import METHODS
 from uvms.errors import ConfigError, ControlError, InputError, UvmsError, UvmsWarning
@@ -425,7 +425,11 @@ class Mission:
         dupes = sorted({n for n in names if names.count(n) > 1})
         if dupes:
             raise InputError(f"tasks: duplicate task names {dupes}; give each a distinct 'name'")
-        object.__setattr__(self, "q0", frozen(self.robot.check_q(self.q0, "q0")))
+        q0 = self.robot.check_q(self.q0, "q0")
+        far = far_component(q0, "q0", MAX_POSITION_M, "m for the position, rad for the angles")
+        if far is not None:  # the run would count as diverged from its first step
+            raise InputError(far)
+        object.__setattr__(self, "q0", frozen(q0))
         position = as_vector(self.object_position, "object_position", 3)
         if np.any(np.abs(position) > MAX_POSITION_M):
             raise InputError(
