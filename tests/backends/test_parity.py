@@ -39,7 +39,8 @@ STEP_TOL = 1e-10
 #: The methods with a compiled twin ("hqp" calls DAQP: NumPy only).
 COMPILED = tuple(METHOD_CODES)
 LOG_TOL = 1e-9
-ARM6 = Path(__file__).resolve().parents[1] / "data" / "arm6.toml"
+DATA = Path(__file__).resolve().parents[1] / "data"
+ARM6 = DATA / "arm6.toml"
 SKEW_ARM = Path(__file__).resolve().parents[1] / "data" / "skew_arm.toml"
 
 
@@ -107,17 +108,20 @@ def assert_runs_agree(mission: Mission) -> None:
     skip = {"backend", "wall_time_s"}
     assert ref.summary.keys() == fast.summary.keys()
     for key in ref.summary.keys() - skip:
-        a, b = ref.summary[key], fast.summary[key]
-        if isinstance(a, float) or (isinstance(a, list) and a and isinstance(a[0], float)):
-            np.testing.assert_allclose(b, a, rtol=0, atol=LOG_TOL, err_msg=key)
-        elif key == "min_margin":  # {task: float or None}
-            assert a.keys() == b.keys(), key
-            for name in a:
-                assert (a[name] is None) == (b[name] is None), f"{key}.{name}"
-                if a[name] is not None:
-                    assert abs(b[name] - a[name]) <= LOG_TOL, f"{key}.{name}"
-        else:
-            assert a == b, key
+        _assert_close(ref.summary[key], fast.summary[key], key)
+
+
+def _assert_close(a: Any, b: Any, key: str) -> None:
+    """Summary values agree: numbers (and lists of them) to LOG_TOL, dicts entry by entry,
+    anything else exactly."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert a.keys() == b.keys(), key
+        for k in a:
+            _assert_close(a[k], b[k], f"{key}.{k}")
+    elif isinstance(a, float) or (isinstance(a, list) and a and isinstance(a[0], float)):
+        np.testing.assert_allclose(b, a, rtol=0, atol=LOG_TOL, err_msg=key)
+    else:
+        assert a == b, key
 
 
 # -- the registry ------------------------------------------------------------------------------
@@ -258,6 +262,7 @@ NOT_SIMULATION = {
     "campaign": "ranges of `uvms campaign`, read by the campaign sampler, not by a run",
     "tasks[].name": "a task's name (log columns)",
     "success_tolerance_m": "read by the summary only (the same code for both backends)",
+    "tasks[].tolerance": "read by the summary only (the same code for both backends)",
     "allow_long": "a loader guard on the step count, checked before either backend runs",
 }
 
@@ -675,3 +680,10 @@ def test_every_schema_field_is_covered() -> None:
 def test_each_schema_field_runs_alike_on_both_backends(field: str) -> None:
     for data in VARIATIONS[field]():
         assert_runs_agree(mission_from_dict(data))
+
+
+@pytest.mark.tried("summaries")
+def test_the_limit_cycle_mission_runs_alike_on_both_backends() -> None:
+    # issue 10 reported 0.46 rad/s between the backends on a classical limit cycle; this
+    # reproduction (tests/data/limit_cycle.toml) agrees to LOG_TOL row by row
+    assert_runs_agree(uvms.load_mission(DATA / "limit_cycle.toml"))

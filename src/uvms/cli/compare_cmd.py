@@ -28,6 +28,7 @@ from uvms.simulation.simulate import simulate
 
 COLUMNS: tuple[tuple[str, str], ...] = (
     ("method", "method"),
+    ("outcome", "outcome"),
     ("yaw_settle_time_s", "yaw settle (s)"),
     ("position_settle_time_s", "grasper settle (s)"),
     ("final_grasper_error_m", "final grasper error (m)"),
@@ -37,6 +38,18 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("max_zeta_norm", "max norm of zeta"),
     ("wall_time_s", "wall time (s)"),
 )
+
+
+def outcome(summary: dict[str, Any]) -> str:
+    """A run's outcome in words: ``"success"``, ``"stopped at t = ... s: <reason>"`` for a run
+    that ended early, or ``"failed: <reason>"``."""
+    reason = summary.get("failure_reason")
+    stopped = summary.get("aborted_at_s")
+    if stopped is not None:
+        return f"stopped at t = {stopped:.4g} s: {reason}"
+    if summary.get("success"):
+        return "success"
+    return f"failed: {reason}"
 
 
 def margin_columns(results: dict[str, Result]) -> tuple[tuple[str, str], ...]:
@@ -80,6 +93,7 @@ def comparison_rows(
         joint = s.get("final_joint_error_deg")
         row = {k: s.get(k) for k, _ in columns}
         row[first] = label
+        row["outcome"] = outcome(s)
         row["max_final_joint_error_deg"] = None if joint is None else float(np.max(np.abs(joint)))
         min_margin = s.get("min_margin") or {}
         for key, _ in margins:
@@ -109,7 +123,7 @@ def _fmt(value: Any) -> str:
         return "-"
     if isinstance(value, float):
         return f"{value:.3g}"
-    return str(value)
+    return str(value).replace("|", "\\|")  # a reason may not end the markdown cell
 
 
 def markdown_table(

@@ -10,6 +10,7 @@ adds each chunk's exactly rounded sum, so a different chunking changes it by rou
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -17,17 +18,90 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uvms._validation import FloatArray
-from uvms.errors import InputError
+from uvms.errors import InputError, UnsupportedError
 from uvms.model.rotations import wrap_angle
 from uvms.simulation.layout import LogLayout
-from uvms.tasks import Heading, JointConfiguration
+from uvms.tasks import Heading, JointConfiguration, Task, VehicleAttitude
 
 if TYPE_CHECKING:
     from uvms.simulation.mission import Mission
 
-__all__ = ["YAW_TOLERANCE_DEG", "RunInfo", "StreamingSummary", "failure_reason", "settle_time"]
+__all__ = [
+    "DEFAULT_TOLERANCE",
+    "LIMIT_CYCLE_FRACTION",
+    "LIMIT_CYCLE_STEPS",
+    "YAW_TOLERANCE_DEG",
+    "RunInfo",
+    "StreamingSummary",
+    "default_tolerance",
+    "failure_reason",
+    "row_units",
+    "settle_time",
+    "strict",
+    "task_outcome",
+    "yaw_target",
+]
 
 YAW_TOLERANCE_DEG = 1.0
+
+#: The file unit of every row of each task type whose file keys do not name one unit
+#: (``file_keys.unit``): the summary reports errors and tolerances in these units.
+_ROW_UNITS: dict[str, Callable[[int], tuple[str, ...]]] = {
+    "joint_configuration": lambda dim: ("deg",) * dim,
+    "joint_limits": lambda dim: ("deg",) * dim,
+    "grasper_orientation": lambda dim: ("deg",) * dim,
+    "grasper_pose": lambda dim: ("m",) * 3 + ("deg",) * 3,
+    "manipulability": lambda dim: ("m3",) * dim,
+}
+
+#: The default tolerance of a row by its unit (``"m"``: the mission's success_tolerance_m).
+DEFAULT_TOLERANCE = {"deg": YAW_TOLERANCE_DEG, "m3": 1e-4}
+
+
+def row_units(task: Task) -> tuple[str, ...]:
+    """The file unit of each row of ``task``: ``"m"``, ``"deg"`` or ``"m3"``.
+
+    Raises:
+        UnsupportedError: A task type that declares no unit (a new type must add its own).
+    """
+    unit = getattr(task.file_keys, "unit", "")
+    if unit in ("m", "deg"):
+        return (unit,) * task.dim
+    if task.type_name in _ROW_UNITS:
+        return _ROW_UNITS[task.type_name](task.dim)
+    raise UnsupportedError(
+        f"task type {task.type_name!r}: no file unit for its rows (uvms.simulation.summary)"
+    )
+
+
+def default_tolerance(task: Task, success_tolerance_m: float) -> tuple[float, ...]:
+    """Per row, the tolerance a task gets without a ``tolerance`` key: the mission's
+    ``success_tolerance_m`` for a length (m), 1 deg for an angle, 1e-4 m^3 for manipulability."""
+    return tuple(success_tolerance_m if u == "m" else DEFAULT_TOLERANCE[u] for u in row_units(task))
+
+
+def task_outcome(
+    task: Task, error_si: FloatArray, tolerance: tuple[float, ...], assigned: bool
+) -> tuple[list[float], bool]:
+    """A task's final error per row, in its file units, and whether it was met.
+
+    Args:
+        task: The task.
+        error_si: (dim,) its log columns at the last row: target minus value (m, rad, m^3), or
+            for an inequality task the signed margin (positive inside the bounds).
+        tolerance: (dim,) the largest final error that counts as met, file units.
+        assigned: Whether the task was ever assigned.
+
+    Returns:
+        The final error per row (file units; an inequality row's is its violation
+        ``max(0, -margin)``), and met: assigned, and ``|error| <= tolerance`` on every row.
+    """
+    units = row_units(task)
+    err = np.where(np.array(units) == "deg", np.degrees(error_si), error_si)
+    if task.bounds is not None:
+        err = np.maximum(0.0, -err)
+    met = assigned and bool(np.all(np.abs(err) <= np.asarray(tolerance)))
+    return [float(e) for e in err], met
 
 
 @dataclass
@@ -78,6 +152,22 @@ def failure_reason(
             f"(final distance {final_distance_m:.4f} m, closest {closest_distance_m:.4f} m)"
         )
     return None
+
+
+def strict(value: Any) -> Any:
+    """``value`` with every non-finite float (in dicts and lists, recursively) made ``None``.
+
+    ``json.dumps(strict(summary), allow_nan=False)`` always succeeds: a summary holds no
+    ``NaN`` or ``Infinity``, which strict JSON has no literal for (a diverged run's last
+    values are ``null``).
+    """
+    if isinstance(value, dict):
+        return {k: strict(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict(v) for v in value]
+    if isinstance(value, float | np.floating) and not math.isfinite(value):
+        return None
+    return value
 
 
 class _SettleTracker:
@@ -137,6 +227,101 @@ class _MarginTracker:
         return {k: (v if math.isfinite(v) else None) for k, v in self._min.items()}
 
 
+def _unmet(task: Task, err: list[float], tol: tuple[float, ...], assigned: bool) -> str:
+    """Why a task was not met, in words: never assigned, or its worst row against its
+    tolerance."""
+    if not assigned:
+        return f"{task.name} (never assigned)"
+    units = row_units(task)
+    worst = max(range(len(err)), key=lambda r: abs(err[r]) / tol[r])
+    name = task.components[worst] if len(task.components) == len(err) else str(worst + 1)
+    unit = " m^3" if units[worst] == "m3" else f" {units[worst]}"
+    what = "violation" if task.bounds is not None else "final error"
+    return f"{task.name} ({what} of {name} {abs(err[worst]):.4g}{unit} > {tol[worst]:g}{unit})"
+
+
+#: A limit cycle is a sign-alternating step-to-step change of a zeta component sustained over
+#: at least this many steps, to the end of the run...
+LIMIT_CYCLE_STEPS = 20
+#: ... with every change larger than this fraction of the component's velocity limit (of 1,
+#: in m/s or rad/s, when the limit is infinite).
+LIMIT_CYCLE_FRACTION = 0.01
+
+
+class _LimitCycleTracker:
+    """The trailing run of sign-alternating changes of each zeta component, chunk by chunk.
+
+    With ``d_k = zeta_k - zeta_(k-1)``, step ``k`` alternates when ``|d_k|`` and ``|d_(k-1)|``
+    both exceed the threshold and have opposite signs. The tracker keeps, per component, how
+    many steps at the end alternate (``run``), the time of the first row of that oscillation
+    (``since``) and the largest ``|d|`` in it (``peak``: twice the amplitude).
+    """
+
+    def __init__(self, threshold: FloatArray) -> None:
+        self.threshold = threshold
+        dof = threshold.shape[0]
+        self.tail_z = np.empty((0, dof))  # the last (up to) two rows of zeta
+        self.tail_t = np.empty(0)
+        self.run = np.zeros(dof, dtype=np.int64)
+        self.since = np.full(dof, math.nan)
+        self.peak = np.zeros(dof)
+
+    def update(self, t: FloatArray, zeta: FloatArray) -> None:
+        z = np.vstack([self.tail_z, zeta])
+        tt = np.concatenate([self.tail_t, t])
+        new = zeta.shape[0]
+        if z.shape[0] >= 3:
+            d = np.diff(z, axis=0)  # d[i] = z[i+1] - z[i]
+            big = np.abs(d) > self.threshold
+            alt = big[1:] & big[:-1] & (np.sign(d[1:]) == -np.sign(d[:-1]))  # row i + 2 of z
+            alt = alt[-new:] if alt.shape[0] > new else alt
+            n = alt.shape[0]
+            first = z.shape[0] - n  # the z row of alt[0]
+            for j in range(z.shape[1]):
+                col = alt[:, j]
+                breaks = np.flatnonzero(~col)
+                if breaks.size == 0:
+                    if self.run[j] == 0:
+                        self.since[j] = tt[first - 2]
+                    self.run[j] += n
+                    self.peak[j] = max(self.peak[j], float(np.max(np.abs(d[first - 2 :, j]))))
+                    continue
+                start = int(breaks[-1]) + 1  # first alternating index of the trailing run
+                self.run[j] = n - start
+                if self.run[j]:
+                    row = first + start  # the z row of the run's first alternation
+                    self.since[j] = tt[row - 2]
+                    self.peak[j] = float(np.max(np.abs(d[row - 2 :, j])))
+                else:
+                    self.peak[j] = 0.0
+        self.tail_z = z[-2:].copy()
+        self.tail_t = tt[-2:].copy()
+
+    def result(self, names: tuple[str, ...], limits: FloatArray) -> dict[str, Any] | None:
+        """``{component, amplitude, since_s}`` of the strongest sustained cycle, or ``None``."""
+        sustained = np.flatnonzero(self.run >= LIMIT_CYCLE_STEPS)
+        if sustained.size == 0:
+            return None
+        scale = np.where(np.isfinite(limits), limits, 1.0)
+        j = int(sustained[np.argmax(self.peak[sustained] / scale[sustained])])
+        return {
+            "component": names[j],
+            "amplitude": float(self.peak[j] / 2),
+            "since_s": float(self.since[j]),
+        }
+
+
+def yaw_target(mission: Mission) -> float | None:
+    """The yaw the summary's ``yaw_settle_time_s`` is about, rad: the target of the first
+    heading task, else the yaw of the first vehicle_attitude task's target (``None``: neither;
+    an inequality task has no target)."""
+    for kind, row in ((Heading, 0), (VehicleAttitude, 2)):
+        for spec in mission.tasks:
+            if isinstance(spec.task, kind) and spec.task.bounds is None:
+                return float(spec.task.target[row])
+    return None
+
+
 class StreamingSummary:
     """The reductions behind ``summary.json``, fed one chunk of log rows at a time.
 
@@ -148,8 +333,7 @@ class StreamingSummary:
     def __init__(self, mission: Mission, layout: LogLayout) -> None:
         self.mission = mission
         self.layout = layout
-        heading = [s.task for s in mission.tasks if isinstance(s.task, Heading)]
-        self._heading_target = float(heading[0].target[0]) if heading else None
+        self._heading_target = yaw_target(mission)
         self.rows = 0
         self._first_t = math.nan
         self._last: FloatArray | None = None
@@ -174,11 +358,19 @@ class StreamingSummary:
                 np.array([t.max_forward for t in dyn.thrusters]),
                 np.array([t.max_reverse for t in dyn.thrusters]),
             )
+        limits = np.asarray(mission.velocity_limits, dtype=np.float64)
+        threshold = LIMIT_CYCLE_FRACTION * np.where(np.isfinite(limits), limits, 1.0)
+        self._cycle = _LimitCycleTracker(threshold)
 
     def update(self, chunk: FloatArray) -> None:
         """Account for the next rows (``chunk``, (k, columns))."""
         if chunk.shape[0] == 0:
             return
+        # the last row of a diverged run may hold inf: the summary says null, numpy says nothing
+        with np.errstate(over="ignore", invalid="ignore"):
+            self._update(chunk)
+
+    def _update(self, chunk: FloatArray) -> None:
         lay = self.layout
         t = chunk[:, lay.t]
         grasper = chunk[:, lay.grasper]
@@ -202,6 +394,7 @@ class StreamingSummary:
         self._finite = self._finite and bool(np.all(np.isfinite(chunk)))
         self._min_dist = min(self._min_dist, float(np.min(dist)))
         self._last_dist = float(dist[-1])
+        self._cycle.update(t, chunk[:, lay.zeta])
         self._last = chunk[-1].copy()
         self._margins.update(chunk)
         self.rows += chunk.shape[0]
@@ -258,6 +451,25 @@ class StreamingSummary:
         reason = failure_reason(
             self._finite, pos_settle, m.success_tolerance_m, self._last_dist, self._min_dist
         )
+        final_error, met, tolerances = {}, {}, {}
+        unmet = []
+        for i, (spec, at) in enumerate(zip(m.tasks, info.activated_at, strict=True)):
+            task = spec.task
+            tol = spec.tolerance or default_tolerance(task, m.success_tolerance_m)
+            err, ok = task_outcome(task, self._last[self.layout.task_error(i)], tol, at is not None)
+            final_error[task.name], met[task.name], tolerances[task.name] = err, ok, list(tol)
+            if not ok:
+                unmet.append(_unmet(task, err, tol, at is not None))
+        zeta_names = self.layout.columns[self.layout.zeta]
+        out["limit_cycle"] = self._cycle.result(
+            zeta_names, np.asarray(m.velocity_limits, dtype=np.float64)
+        )
+        out["task_final_error"] = final_error
+        out["task_tolerance"] = tolerances
+        out["task_met"] = met
+        if unmet:
+            tasks_reason = f"task{'s' if len(unmet) > 1 else ''} not met: {', '.join(unmet)}"
+            reason = tasks_reason if reason is None else f"{reason}; {tasks_reason}"
         if info.aborted_at is not None:
             out["aborted_at_s"] = info.aborted_at
             reason = info.abort_reason
@@ -267,4 +479,4 @@ class StreamingSummary:
         if info.backend_note is not None:
             out["backend_note"] = info.backend_note
         out.update(info.extra)
-        return out
+        return strict(out)
