@@ -9,21 +9,31 @@ shows in every row alike.
 
 Usage::
 
-    python benchmarks/bench_dynamic_mission.py [--repeat 11]
+    python benchmarks/bench_dynamic_mission.py [--repeat 11] [--quick]
+
+Results: benchmarks/results/bench_dynamic_mission.json (rendered into docs/benchmarks.md).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 import uvms
 from uvms.backends.numba.dynamics import NumbaDynamics
 from uvms.simulation.dynamic import DynamicPlant
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import column, machine, machine_lines, table, write_results
+
+#: Issue 13's target for the 25 s dynamic mission, ms.
+TARGET_MS = 100.0
 
 
 def kernel_ms(repeat: int) -> list[float]:
@@ -51,28 +61,45 @@ def kernel_ms(repeat: int) -> list[float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=11)
+    parser.add_argument("--quick", action="store_true", help="5 repeats")
     args = parser.parse_args()
+    repeat = 5 if args.quick else args.repeat
+    info = machine()
+    print("\n".join(machine_lines(info)))
     base = uvms.load_mission("bluerov-grasp")
-    print(f"load average at start: {os.getloadavg()[0]:.2f}")
-    print("| model | inner steps | median ms | min ms | max ms |")
-    print("|---|---|---|---|---|")
+    rows = []
     for model in ("kinematic", "dynamic"):
         mission = base.with_model(model)
         uvms.simulate(mission, backend="numba")  # compile or load the cache
         walls = [
             1e3 * uvms.simulate(mission, backend="numba").summary["wall_time_s"]
-            for _ in range(args.repeat)
+            for _ in range(repeat)
         ]
         inner = mission.steps * mission.n_inner if model == "dynamic" else 0
-        print(
-            f"| {model} | {inner:,} | {statistics.median(walls):.1f} | {min(walls):.1f} | "
-            f"{max(walls):.1f} |"
+        rows.append({"case": model, "inner": f"{inner:,}", "walls": walls})
+    rows.append({"case": "dynamics alone", "inner": "25,000", "walls": kernel_ms(repeat)})
+    for row in rows:
+        walls = row.pop("walls")
+        row.update(median=statistics.median(walls), min=min(walls), max=max(walls))
+        print(f"  {row['case']}: median {row['median']:.1f} ms (min {row['min']:.1f})")
+    dynamic = rows[1]["median"]
+    notes = [
+        f"target: the 25 s dynamic mission (25,000 RK4 steps) in at most {TARGET_MS:.0f} ms "
+        f"compiled: {'met' if dynamic <= TARGET_MS else 'NOT met'} ({dynamic:.1f} ms median)"
+    ]
+    tables = {
+        "mission": table(
+            [
+                column("case", "bluerov-grasp, 25 s, compiled"),
+                column("inner", "RK4 steps"),
+                column("median", "median ms", ".1f"),
+                column("min", "min ms", ".1f"),
+                column("max", "max ms", ".1f"),
+            ],
+            rows,
         )
-    walls = kernel_ms(args.repeat)
-    print(
-        f"| dynamics alone | 25,000 | {statistics.median(walls):.1f} | {min(walls):.1f} | "
-        f"{max(walls):.1f} |"
-    )
+    }
+    write_results("bench_dynamic_mission", sys.argv[1:], info, tables, notes, args.quick)
 
 
 if __name__ == "__main__":

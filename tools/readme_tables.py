@@ -13,7 +13,9 @@ Each table sits between ``<!-- table:NAME -->`` and ``<!-- /table:NAME -->`` in 
   benchmarks/results/bench_step.json (``make bench`` re-measures it);
 - docs/campaigns.md ``campaign-ranges``: the ``[campaign]`` table of the bundled
   ``paper-grasp-campaign`` mission, as the file has it; ``campaign-report``: ``uvms
-  campaign``'s report of 100 runs of it (seed 0, one process), with the stored wall time.
+  campaign``'s report of 100 runs of it (seed 0, one process), with the stored wall time;
+- docs/robot-files.md ``compare-bluerov``: the compare table of ``bluerov-grasp`` (as README
+  ``compare``, its wall times stored beside).
 
 Run::
 
@@ -45,6 +47,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 CAMPAIGNS = ROOT / "docs" / "campaigns.md"
+ROBOT_FILES = ROOT / "docs" / "robot-files.md"
 TIMINGS = ROOT / "tools" / "readme_tables.json"
 
 #: Magnitudes below this are round-off (they change with the BLAS build and the backend's
@@ -101,12 +104,13 @@ def paper_mission_table() -> str:
     return "\n".join(lines) + "\n"
 
 
-def compare_results() -> dict[str, Any]:
-    """``uvms compare``'s runs of paper-grasp on the default backend, one per method."""
+def compare_results(name: str = "paper-grasp") -> dict[str, Any]:
+    """``uvms compare``'s runs of the bundled mission ``name`` on the default backend, one per
+    method."""
     from uvms import load_mission, simulate
     from uvms.control.priority import METHODS
 
-    mission = load_mission("paper-grasp")
+    mission = load_mission(name)
     with warnings.catch_warnings():  # "hqp" runs on the reference, and says so
         warnings.simplefilter("ignore")
         return {method: simulate(mission, method=method) for method in METHODS}
@@ -283,6 +287,13 @@ def blocks(measure: bool) -> dict[Path, dict[str, Callable[[], str]]]:
             store("wall_time_s", {m: r.summary["wall_time_s"] for m, r in results.items()})
         return compare_table(results, load_timings().get("wall_time_s", {}))
 
+    def compare_bluerov() -> str:
+        results = compare_results("bluerov-grasp")
+        key = "bluerov_wall_time_s"
+        if measure:
+            store(key, {m: r.summary["wall_time_s"] for m, r in results.items()})
+        return compare_table(results, load_timings().get(key, {}))
+
     def campaign() -> str:
         result = campaign_result()
         if measure:
@@ -297,6 +308,7 @@ def blocks(measure: bool) -> dict[Path, dict[str, Callable[[], str]]]:
             "speed": speed_table,
         },
         CAMPAIGNS: {"campaign-ranges": campaign_ranges_block, "campaign-report": campaign},
+        ROBOT_FILES: {"compare-bluerov": compare_bluerov},
     }
 
 

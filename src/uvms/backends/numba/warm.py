@@ -23,9 +23,9 @@ __all__ = ["COLD_COMPILE_S", "MARKER", "is_warm", "warm_up"]
 #: The file whose presence says the kernels are compiled in :data:`CACHE_DIR`.
 MARKER = CACHE_DIR / "warm"
 
-#: The cold compile time of :func:`warm_up` measured on a quiet 2-core machine, s
-#: (docs/benchmarks.md, ``benchmarks/bench_step.py``): the CLI's estimate before compiling.
-COLD_COMPILE_S = 40.0
+#: The cold compile time of :func:`warm_up` measured on a quiet 2-core machine, s (130 s on
+#: 2026-12-22: docs/benchmarks.md, ``benchmarks/bench_ab.py``): the CLI's estimate.
+COLD_COMPILE_S = 130.0
 
 
 def is_warm() -> bool:
