@@ -37,11 +37,23 @@ def _same_result(a: uvms.Result, b: uvms.Result) -> None:
     skip = {"backend", "wall_time_s"}
     assert a.summary.keys() == b.summary.keys()
     for key in a.summary.keys() - skip:
-        va, vb = a.summary[key], b.summary[key]
-        if isinstance(va, float):
-            assert va == pytest.approx(vb, rel=1e-9, abs=1e-9), key
-        else:
-            assert va == vb, key
+        _close(a.summary[key], b.summary[key], key)
+
+
+def _close(va: object, vb: object, key: str) -> None:
+    """Summary values agree: floats (also inside lists and dicts) to 1e-9, the rest exactly."""
+    if isinstance(va, dict) and isinstance(vb, dict):
+        assert va.keys() == vb.keys(), key
+        for k in va:
+            _close(va[k], vb[k], f"{key}.{k}")
+    elif isinstance(va, list) and isinstance(vb, list):
+        assert len(va) == len(vb), key
+        for i, (x, y) in enumerate(zip(va, vb, strict=True)):
+            _close(x, y, f"{key}[{i}]")
+    elif isinstance(va, float):
+        assert va == pytest.approx(vb, rel=1e-9, abs=1e-9), key
+    else:
+        assert va == vb, key
 
 
 def test_a_diverging_loop_stops_with_the_reason_diverged_on_both_backends() -> None:

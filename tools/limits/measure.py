@@ -154,7 +154,9 @@ def run_record(data: dict[str, Any], method: str) -> dict[str, Any]:
     alone = simulate(without_lowest(data), method)
     s = result.summary
     return {
-        "success": bool(s["success"]),
+        # "reached": the grasper settled at the object (within success_tolerance_m, for good);
+        # the summary's own "success" also asks every task to be met (task_met)
+        "success": s["position_settle_time_s"] is not None,
         "min_margin": s["min_margin"],
         "interference": interference(result, alone),
         "zeta_jump": zeta_jump(result),
