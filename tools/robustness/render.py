@@ -435,7 +435,9 @@ def _disturbance_section(data: Data) -> list[str]:
         "",
         "The kinematic model has no hydrodynamics: the current is a drift added to the "
         "vehicle's world velocity at integration (`p_dot = R nu1 + c(t)`), so a proportional "
-        "loop keeps a steady offset of `|c| / k2` where nothing feeds it forward. The noise "
+        "loop keeps a steady offset of `|c| / k2` where nothing feeds it forward (a task's "
+        "`ki` or the mission's `[control.current_observer]` remove it: control.md, \"Integral "
+        'action and a current estimate"; the cases below run without either). The noise '
         "is on what the controller measures (and on the `near` activation), the log records "
         "the true state. Velocity saturation is the mission's `[limits]` (uniform scaling).",
         "",
