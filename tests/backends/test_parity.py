@@ -687,3 +687,18 @@ def test_the_limit_cycle_mission_runs_alike_on_both_backends() -> None:
     # issue 10 reported 0.46 rad/s between the backends on a classical limit cycle; this
     # reproduction (tests/data/limit_cycle.toml) agrees to LOG_TOL row by row
     assert_runs_agree(uvms.load_mission(DATA / "limit_cycle.toml"))
+
+
+def test_a_dynamic_run_with_integral_action_the_observer_and_a_current_runs_alike() -> None:
+    # the features meet in one loop: the dynamic model, a task's integral, the current
+    # observer's feed-forward and a current acting hydrodynamically (each alone is a variation)
+    ref = resources.files("uvms") / "data" / "missions" / "bluerov-grasp.toml"
+    data = tomllib.loads(ref.read_text())
+    data["duration_s"] = 3.0
+    data["simulation"] = {"model": "dynamic"}
+    data["control"]["current_observer"] = {"time_constant_s": 1.0}
+    data["disturbances"] = {"current_m_s": [0.05, 0.02, 0.0]}
+    data["tasks"][1]["ki"] = 1.0
+    mission = mission_from_dict(data)
+    assert mission.model == "dynamic" and mission.observer_time_constant == 1.0
+    assert_runs_agree(mission)
