@@ -68,7 +68,7 @@ from uvms.backends.numba.rotations import (
 )
 from uvms.backends.numba.saturation import saturate_levels
 from uvms.backends.numba.step import KERNELS, evaluate, solve
-from uvms.backends.numba.tasks import rotation_error
+from uvms.backends.numba.tasks import task_error
 from uvms.backends.numba.views import fview, fview2, iview
 from uvms.control.damping import DEFAULT_RTOL
 from uvms.simulation.loop import DIVERGENCE_BOUND, divergence, layout_of, state_divergence
@@ -244,26 +244,12 @@ def _advance_integrals(sd, act, tscale, dt, fp, ip, w, kir, ilim, integ, ei, scr
     sigma = fview(w, ip[WS + W_SIGMA], mt)
     Rg = fview2(w, ip[WS + W_RG], 3, 3)
     o_trow = ip[IS + I_TASK_ROW]
-    o_tgrp = ip[IS + I_TASK_GRP]
-    o_gkind = ip[IS + I_GRP_KIND]
-    o_grow = ip[IS + I_GRP_ROW]
-    o_gdim = ip[IS + I_GRP_DIM]
-    o_ang = ip[IS + I_ROW_ANG]
     ineq = iview(ip, ip[IS + I_TASK_INEQ], nt)
     for i in range(nt):
         a, b = ip[o_trow + i], ip[o_trow + i + 1]
         if ineq[i] != 0 or b == a or kir[a] == 0.0 or act[a] == 0.0 or tscale[i] < 1.0:
             continue
-        for gi in range(ip[o_tgrp + i], ip[o_tgrp + i + 1]):
-            r0 = ip[o_grow + gi]
-            if ip[o_gkind + gi] == G_ROTATION:
-                rotation_error(sd, r0, Rg, scratch, ei, r0)
-            else:
-                for r in range(r0, r0 + ip[o_gdim + gi]):
-                    e = sd[r] - sigma[r]
-                    if ip[o_ang + r] != 0:
-                        e = wrap_angle(e)
-                    ei[r] = e
+        task_error(i, sd, sigma, Rg, ip, scratch, ei, 0)
         for r in range(a, b):
             x = integ[r] + ei[r] * dt
             integ[r] = min(max(x, -ilim[r]), ilim[r])
@@ -535,16 +521,7 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
                 for r in range(a, b):
                     row[col + r - a] = min(sig_true[r] - lower[r], upper[r] - sig_true[r])
             elif active[i] != 0:
-                for gi in range(ip[o_tgrp + i], ip[o_tgrp + i + 1]):
-                    r0 = ip[o_grow + gi]
-                    if ip[o_gkind + gi] == G_ROTATION:
-                        rotation_error(trg, r0, Rg_true, geo, row, col + r0 - a)
-                    else:
-                        for r in range(r0, r0 + ip[o_gdim + gi]):
-                            e = trg[r] - sig_true[r]
-                            if ip[o_ang + r] != 0:
-                                e = wrap_angle(e)
-                            row[col + r - a] = e
+                task_error(i, trg, sig_true, Rg_true, ip, geo, row, col - a)
             else:
                 for r in range(m):
                     row[col + r] = 0.0

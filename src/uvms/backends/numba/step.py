@@ -44,7 +44,6 @@ from uvms.backends.numba.layout import (
     F_UPPER,
     F_ZERO,
     FS,
-    G_ROTATION,
     H_DAMP,
     H_DIAG,
     H_GRADED,
@@ -52,12 +51,8 @@ from uvms.backends.numba.layout import (
     H_MT,
     H_N,
     H_NT,
-    I_GRP_DIM,
-    I_GRP_KIND,
-    I_GRP_ROW,
     I_ROW_ANG,
     I_TASK_EULER,
-    I_TASK_GRP,
     I_TASK_INEQ,
     I_TASK_ROW,
     I_TASK_SUPP,
@@ -97,7 +92,7 @@ from uvms.backends.numba.layout import (
 )
 from uvms.backends.numba.priority import priority_solve
 from uvms.backends.numba.rotations import wrap_angle
-from uvms.backends.numba.tasks import build_kernel_dispatch, make_evaluate_groups, rotation_error
+from uvms.backends.numba.tasks import build_kernel_dispatch, make_evaluate_groups, task_error
 from uvms.backends.numba.views import fview, fview2, fview3, iview
 from uvms.control.activation import SWITCH_OFF_FRACTION, SWITCH_ON_FRACTION
 from uvms.tasks import TASK_TYPES
@@ -226,13 +221,9 @@ def solve(sigma_d, sigma_dot_d, bias, act, singular, fp, ip, w, iw, zeta):  # ty
     o_k1 = ip[FS + F_K1]
     o_k2 = ip[FS + F_K2]
     o_trow = ip[IS + I_TASK_ROW]
-    o_tgrp = ip[IS + I_TASK_GRP]
     o_teul = ip[IS + I_TASK_EULER]
     o_tsup = ip[IS + I_TASK_SUPP]
     o_tineq = ip[IS + I_TASK_INEQ]
-    o_gkind = ip[IS + I_GRP_KIND]
-    o_grow = ip[IS + I_GRP_ROW]
-    o_gdim = ip[IS + I_GRP_DIM]
     o_ang = ip[IS + I_ROW_ANG]
     offs = iview(iw, ip[IWS + IW_OFFS], nt + 1)
     supp = iview(iw, ip[IWS + IW_SUPP], 2 * nt)
@@ -281,16 +272,7 @@ def solve(sigma_d, sigma_dot_d, bias, act, singular, fp, ip, w, iw, zeta):  # ty
                         switch[r] = 0
                     actrow[r] = act[r] if switch[r] != 0 else 0.0
         else:
-            for gi in range(ip[o_tgrp + i], ip[o_tgrp + i + 1]):
-                r0 = ip[o_grow + gi]
-                if ip[o_gkind + gi] == G_ROTATION:
-                    rotation_error(sigma_d, r0, Rg, rot, err, r0)
-                else:
-                    for r in range(r0, r0 + ip[o_gdim + gi]):
-                        e = sigma_d[r] - sigma[r]
-                        if ip[o_ang + r] != 0:
-                            e = wrap_angle(e)
-                        err[r] = e
+            task_error(i, sigma_d, sigma, Rg, ip, rot, err, 0)
             for r in range(a, b):
                 err[r] = k2 * err[r] + k1 * sigma_dot_d[r] + bias[r]
                 actrow[r] = act[r]

@@ -29,16 +29,23 @@ from uvms.backends.numba.layout import (
     I_GRP_NPAR,
     I_GRP_PAR,
     I_GRP_ROW,
+    I_ROW_ANG,
     I_ROW_TERM,
+    I_TASK_GRP,
     I_TERM_IDX,
     I_TERM_SRC,
     IS,
 )
-from uvms.backends.numba.rotations import euler_from_rotation, rotation_from_euler, so3_log
+from uvms.backends.numba.rotations import (
+    euler_from_rotation,
+    rotation_from_euler,
+    so3_log,
+    wrap_angle,
+)
 from uvms.backends.numba.views import fview, fview2
 from uvms.tasks.compiled import Source
 
-__all__ = ["build_kernel_dispatch", "make_evaluate_groups", "rotation_error"]
+__all__ = ["build_kernel_dispatch", "make_evaluate_groups", "rotation_error", "task_error"]
 
 _SRC_Q = int(Source.Q)
 _SRC_GRASPER = int(Source.GRASPER)
@@ -170,3 +177,22 @@ def rotation_error(sigma_d, a, Rg, scratch, out, o):  # type: ignore[no-untyped-
         for c in range(3):
             E[r, c] = Rd[r, 0] * Rg[c, 0] + Rd[r, 1] * Rg[c, 1] + Rd[r, 2] * Rg[c, 2]
     so3_log(E, fview(out, o, 3))
+
+
+@jit
+def task_error(i, sigma_d, sigma, Rg, ip, scratch, out, shift):  # type: ignore[no-untyped-def]
+    """Task ``i``'s error ``sigma_d - sigma`` row by row into ``out[r + shift]``: angles wrapped
+    to (-pi, pi], a rotation group as :func:`rotation_error` (``Rg`` the grasper's rotation).
+    The one definition the solve, the error integrals and the log rows share."""
+    o_tgrp = ip[IS + I_TASK_GRP]
+    o_grow = ip[IS + I_GRP_ROW]
+    for gi in range(ip[o_tgrp + i], ip[o_tgrp + i + 1]):
+        r0 = ip[o_grow + gi]
+        if ip[ip[IS + I_GRP_KIND] + gi] == G_ROTATION:
+            rotation_error(sigma_d, r0, Rg, scratch, out, r0 + shift)
+        else:
+            for r in range(r0, r0 + ip[ip[IS + I_GRP_DIM] + gi]):
+                e = sigma_d[r] - sigma[r]
+                if ip[ip[IS + I_ROW_ANG] + r] != 0:
+                    e = wrap_angle(e)
+                out[r + shift] = e
