@@ -1,4 +1,5 @@
-"""Render the committed benchmark results (benchmarks/results/*.json) into docs/benchmarks.md.
+"""Render the committed benchmark results (benchmarks/results/*.json) into docs/benchmarks.md
+(and the dynamics tables into docs/dynamics.md).
 
 Every table of numbers in docs/benchmarks.md sits between two markers::
 
@@ -28,7 +29,7 @@ from typing import Any
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 RESULTS = HERE / "results"
-DOCS = [ROOT / "docs" / "benchmarks.md"]
+DOCS = [ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "dynamics.md"]
 
 MARKER = re.compile(r"<!-- table:([\w.-]+) -->\n(.*?)<!-- /table:\1 -->", flags=re.S)
 
