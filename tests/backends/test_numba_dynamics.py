@@ -150,8 +150,10 @@ def test_the_compiled_derivative_equals_the_reference(name: str, model: Dynamics
     saturated = 0
     for k in range(60):
         x, u, c, w = _random_inputs(model, big=k % 2 == 0)
-        ref, info = model.derivative(x, u, c, w)
-        got, scale = twin.derivative(x, u, c, w)
+        # every third call with the controller's current estimate (the observer's feed-forward)
+        ce = RNG.normal(size=3) * 0.3 if k % 3 == 0 else None
+        ref, info = model.derivative(x, u, c, w, ce)
+        got, scale = twin.derivative(x, u, c, w, ce)
         tol = 1e-12 * (1.0 + np.max(np.abs(ref)))
         np.testing.assert_allclose(got, ref, rtol=0.0, atol=tol)
         assert scale == pytest.approx(info.scale, rel=1e-13)
@@ -181,6 +183,33 @@ def test_the_compiled_control_steps_follow_the_reference_trajectory(
         np.testing.assert_allclose(d_nb.command, d_ref.command, rtol=0.0, atol=1e-9)
         assert d_nb.scale_min == pytest.approx(d_ref.scale_min, rel=1e-12)
         np.testing.assert_array_equal(d_nb.zeta, model.layout.zeta(x_nb))
+
+
+@pytest.mark.parametrize(("name", "model"), CASES, ids=[c[0] for c in CASES])
+def test_the_compiled_water_velocity_equals_the_reference(name: str, model: DynamicsModel) -> None:
+    twin = NumbaDynamics(model)
+    for _ in range(40):
+        x, _, _, _ = _random_inputs(model, big=True)
+        tau = RNG.normal(size=6) * 40.0
+        tau[RNG.integers(0, 3)] = 0.0  # the zero-force branch of the inverse
+        nu_prev = model.layout.zeta(x)[:6] + RNG.normal(size=6) * 0.05
+        ref = model.water_velocity(x, tau, nu_prev, 0.01)
+        got = twin.water_velocity(x, tau, nu_prev, 0.01)
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+
+
+def test_the_compiled_step_with_a_current_estimate_follows_the_reference() -> None:
+    _, model = CASES[0]
+    twin = NumbaDynamics(model)
+    x, _, c, _ = _random_inputs(model, big=False)
+    x_ref, x_nb = x.copy(), x.copy()
+    for k in range(20):
+        u = np.sin(0.3 * k + np.arange(6 + model.n_joints)) * 0.4
+        ce = c * (1.0 + 0.1 * np.sin(k))
+        x_ref, d_ref = model.advance(x_ref, u, c, 0.01, 5, current_estimate_world=ce)
+        x_nb, d_nb = twin.advance(x_nb, u, c, 0.01, 5, current_estimate_world=ce)
+        np.testing.assert_allclose(x_nb, x_ref, rtol=0.0, atol=1e-11)
+        np.testing.assert_allclose(d_nb.tau_cmd, d_ref.tau_cmd, rtol=0.0, atol=1e-9)
 
 
 def test_a_long_run_stays_at_round_off_of_the_reference() -> None:

@@ -15,7 +15,7 @@ import pytest
 
 from uvms.dynamics import DynamicsModel, VelocityGains, inner_steps
 from uvms.dynamics.state import NU, POSITION, QUATERNION
-from uvms.dynamics.vehicle import damping_forces, kinetic_energy
+from uvms.dynamics.vehicle import coriolis_forces, damping_forces, kinetic_energy
 from uvms.errors import InputError
 from uvms.model.chain import Chain
 from uvms.model.dynamics_params import DynamicsParams
@@ -264,6 +264,54 @@ def test_a_current_is_a_galilean_change_of_frame(
         np.testing.assert_allclose(xc[k, :3], xs[k, :3] + c * t[k], atol=1e-10)
         np.testing.assert_allclose(xc[k, NU : NU + 3], xs[k, NU : NU + 3] + R.T @ c, atol=1e-10)
         np.testing.assert_allclose(xc[k, NU + 3 : NU + 6], xs[k, NU + 3 : NU + 6], atol=1e-10)
+
+
+def test_water_velocity_solves_the_controllers_model_for_the_relative_velocity(
+    bluerov2: DynamicsParams, model_of: Callable[..., DynamicsModel]
+) -> None:
+    # the wrench that balances a relative velocity nu_r (and an acceleration) in the
+    # controller's model, handed back, gives nu_r again, at random states
+    model = model_of(bluerov2, VelocityGains.uniform(2.0))
+    v = bluerov2.vehicle
+    for _ in range(50):
+        q = np.concatenate([RNG.normal(size=3), RNG.uniform(-1, 1, 3), RNG.uniform(-2, 2, 4)])
+        nu = RNG.normal(size=6) * 0.3
+        x = model.initial_state(q, np.concatenate([nu, np.zeros(4)]))
+        nu_prev = nu + RNG.normal(size=6) * 0.01
+        nu_r = RNG.normal(size=3) * 0.4
+        R = model.layout.rotation(x)
+        damping = damping_forces(v.linear_damping, v.quadratic_damping, np.r_[nu_r, nu[3:]])
+        tau = (
+            damping
+            + model.restoring(R, x[model.layout.joints : model.layout.joints + 4], True)
+            + coriolis_forces(model.M_hat, nu)
+            + model.M_hat @ ((nu - nu_prev) / 0.01)
+        )
+        np.testing.assert_allclose(model.water_velocity(x, tau, nu_prev, 0.01), nu_r, atol=1e-10)
+
+
+def test_the_current_estimate_feeds_the_damping_forward_at_the_relative_velocity(
+    bluerov2: DynamicsParams,
+    variant: Callable[..., DynamicsParams],
+    model_of: Callable[..., DynamicsModel],
+) -> None:
+    # P only (no integrator to absorb the current): at a steady commanded velocity in a
+    # current, the feed-forward at v - R^T c_hat with c_hat = c cancels the current's drag
+    # (the vehicle holds the command), and without the estimate it does not. The current is
+    # along the command, so that the added mass's Coriolis term (a Munk moment, which the
+    # controller evaluates at the ground velocity) has nothing to add.
+    gains = VelocityGains(kp=np.full(6, 1.0), ki=np.zeros(6))
+    model = model_of(variant(bluerov2, no_arm=True, neutral=True), gains)
+    c = np.array([0.15, 0.0, 0.0])
+    nu_cmd = np.array([0.2, 0.0, 0.0, 0.0, 0.0, 0.0])
+    speeds = []
+    for estimate in (c, None):
+        x = model.initial_state(np.zeros(6))
+        for _ in range(400):
+            x, diag = model.advance(x, nu_cmd, c, 0.05, 10, current_estimate_world=estimate)
+        speeds.append(diag.zeta)
+    np.testing.assert_allclose(speeds[0], nu_cmd, atol=1e-6)
+    assert np.max(np.abs(speeds[1] - nu_cmd)) > 0.02
 
 
 @pytest.mark.slow

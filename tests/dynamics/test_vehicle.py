@@ -12,6 +12,7 @@ from uvms.dynamics.vehicle import (
     coriolis_matrix,
     current_in_body,
     damping_forces,
+    damping_inverse,
     damping_matrix,
     kinetic_energy,
     restoring_forces,
@@ -151,6 +152,19 @@ def test_damping_is_positive_and_its_matrix_gives_its_forces() -> None:
         np.testing.assert_allclose(D @ nu, damping_forces(lin, quad, nu), rtol=1e-14)
         assert nu @ damping_forces(lin, quad, nu) >= 0.0
         assert np.all(np.linalg.eigvalsh(0.5 * (D + D.T)) >= 0.0)
+
+
+def test_damping_inverse_returns_the_velocity_whose_damping_is_the_force() -> None:
+    # random magnitudes, with purely linear and purely quadratic axes among them
+    for k in range(200):
+        lin, quad = RNG.uniform(0, 50, 6), RNG.uniform(0, 200, 6)
+        lin[k % 6] = 0.0 if k % 3 == 0 else lin[k % 6]
+        quad[(k + 1) % 6] = 0.0 if k % 3 == 1 else quad[(k + 1) % 6]
+        nu = RNG.normal(size=6) * RNG.choice([1e-6, 1.0, 10.0])
+        np.testing.assert_allclose(
+            damping_inverse(lin, quad, damping_forces(lin, quad, nu)), nu, rtol=1e-10, atol=1e-15
+        )
+    assert np.all(damping_inverse(np.zeros(3), np.ones(3), np.zeros(3)) == 0.0)  # no 0/0
 
 
 def test_bluerov2_matrices_are_positive_and_the_damping_removes_energy(

@@ -120,3 +120,25 @@ def test_bluerov_grasp_under_the_dynamic_model_reaches_the_object() -> None:
     assert s["success"], s["failure_reason"]
     assert s["final_grasper_error_m"] < mission.success_tolerance_m
     assert s["max_thrust_fraction"] < 1.0
+
+
+def test_a_dynamic_observer_without_damping_on_an_axis_is_an_input_error_on_both_backends() -> None:
+    data = _bluerov(1.0, simulation={"model": "dynamic"})
+    data["control"]["current_observer"] = {"time_constant_s": 1.0}
+    mission = mission_from_dict(data)
+    params = mission.robot.dynamics
+    assert params is not None
+    vehicle = replace(
+        params.vehicle,
+        linear_damping=np.r_[
+            params.vehicle.linear_damping[:1], 0.0, params.vehicle.linear_damping[2:]
+        ],
+        quadratic_damping=np.r_[
+            params.vehicle.quadratic_damping[:1], 0.0, params.vehicle.quadratic_damping[2:]
+        ],
+    )
+    robot = replace(mission.robot, chain=None, dynamics=replace(params, vehicle=vehicle))
+    undamped = replace(mission, robot=robot)
+    for backend in ("numpy", "numba"):
+        with pytest.raises(uvms.InputError, match=r"current_observer.*surge, sway and heave"):
+            uvms.simulate(undamped, backend=backend)

@@ -187,3 +187,43 @@ def test_the_estimate_converges_to_the_true_current_under_sensor_noise() -> None
     err = est[late] - c
     assert np.all(np.sqrt(np.mean(err**2, axis=0)) < 4e-3)
     assert np.all(np.abs(np.mean(err, axis=0)) < 1e-3)
+
+
+# -- under the dynamic model ---------------------------------------------------------------
+
+
+def _dynamic_bluerov(observer: bool, duration_s: float = 20.0) -> uvms.Result:
+    ref = resources.files("uvms") / "data" / "missions" / "bluerov-grasp.toml"
+    data = tomllib.loads(ref.read_text())
+    data["duration_s"] = duration_s
+    data["simulation"] = {"model": "dynamic"}
+    data["disturbances"] = {"current_m_s": list(DYNAMIC_CURRENT)}
+    if observer:
+        data["control"]["current_observer"] = {"time_constant_s": 1.0}
+    return uvms.simulate(mission_from_dict(data), backend="numba")
+
+
+DYNAMIC_CURRENT = (0.1, -0.05, 0.02)
+
+
+def test_under_the_dynamic_model_the_estimate_converges_to_the_true_current() -> None:
+    """The low-level PI makes the ground velocity follow the command, so the kinematic
+    difference would see no current; the thrust-based sample does: from 10 s on, each axis of
+    the estimate is within 5 mm/s of the current (measured at most 2.5e-4 m/s)."""
+    result = _dynamic_bluerov(observer=True)
+    cols = result.log.columns
+    est = result.log.data[:, [cols.index(f"current_est_{a}") for a in "xyz"]]
+    late = result.log.data[:, 0] >= 10.0
+    assert np.max(np.abs(est[late] - np.array(DYNAMIC_CURRENT))) < 5e-3
+
+
+def test_the_summary_records_the_integral_gains_and_the_observer_only_when_set() -> None:
+    data = with_integral(paper(1.0), 2.0, integral_limit=0.5)
+    data["control"]["current_observer"] = {"time_constant_s": 3.0}
+    mission = mission_from_dict(data)
+    summary = uvms.simulate(mission).summary
+    assert summary["disturbance_rejection"] == {
+        "integral": {mission.tasks[1].task.name: {"ki": 2.0, "integral_limit": 0.5}},
+        "current_observer_time_constant_s": 3.0,
+    }
+    assert "disturbance_rejection" not in uvms.simulate(mission_from_dict(paper(1.0))).summary

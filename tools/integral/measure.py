@@ -14,11 +14,18 @@ docs/campaigns.md, "Integral action" (between the markers below):
    with P only, P + I (task 2 with the campaign's ``ki`` and bound) and P + I + the current
    estimate (``[control.current_observer] time_constant_s = 1``): the final grasper error, the
    largest grasper error after the reference ends (15 s: the overshoot) and the largest roll
-   and pitch error (task 3) over the run.
+   and pitch error (task 3) over the run;
+3. under the dynamic model (bluerov-grasp with ``[simulation] model = "dynamic"``, compiled
+   backend), a constant and a varying current, without and with the estimate
+   (``time_constant_s = 1``), which there feeds the low-level controller's damping at the
+   relative velocity: the estimate's largest error from 10 s on, the final grasper error and
+   the velocity tracking error of the low-level controller (its RMS, and its largest value
+   from 5 s on).
 
 Usage::
 
     python tools/integral/measure.py --run            # run them all, write the JSON and figure
+    python tools/integral/measure.py --run-dynamic    # re-run only measurement 3 (a minute)
     python tools/integral/measure.py                  # print the tables of the JSON
     python tools/integral/measure.py --check          # exit 1 if docs/campaigns.md differs
     python tools/integral/measure.py --write          # put the tables into docs/campaigns.md
@@ -158,6 +165,50 @@ def _strong_current() -> dict[str, Any]:
     return out
 
 
+#: Measurement 3: the currents (m/s) and, for the varying one, its amplitude and period.
+DYNAMIC_CURRENTS: dict[str, dict[str, Any]] = {
+    "constant": {"current_m_s": [0.1, -0.05, 0.02]},
+    "varying": {
+        "current_m_s": [0.1, -0.05, 0.02],
+        "current_variation": {"amplitude_m_s": [0.1, 0.05, 0.0], "period_s": 8.0},
+    },
+}
+
+
+def _dynamic_current() -> dict[str, Any]:
+    import numpy as np
+
+    import uvms
+    from uvms.simulation.mission import mission_from_dict
+
+    out: dict[str, Any] = {}
+    for name, disturbances in DYNAMIC_CURRENTS.items():
+        for estimate in (False, True):
+            data = copy.deepcopy(_bundled("bluerov-grasp"))
+            data["simulation"] = {"model": "dynamic"}
+            data["disturbances"] = copy.deepcopy(disturbances)
+            if estimate:
+                data["control"]["current_observer"] = {"time_constant_s": 1.0}
+            result = uvms.simulate(mission_from_dict(data), backend="numba")
+            cols = result.log.columns
+            d = result.log.data
+            t = d[:, 0]
+            track = d[t >= 5.0, cols.index("tracking_error")]
+            row: dict[str, Any] = {
+                "final_grasper_error_m": result.summary["final_grasper_error_m"],
+                "velocity_tracking_rms": result.summary["velocity_tracking_rms"],
+                "max_tracking_error_after_5s": float(track.max()),
+                "max_estimate_error_after_10s_m_s": None,
+            }
+            if estimate:
+                true = d[:, [cols.index(f"current_{a}") for a in "xyz"]]
+                est = d[:, [cols.index(f"current_est_{a}") for a in "xyz"]]
+                gap = np.linalg.norm(est - true, axis=1)
+                row["max_estimate_error_after_10s_m_s"] = float(gap[t >= 10.0].max())
+            out[f"{name}, {'estimate' if estimate else 'no estimate'}"] = row
+    return out
+
+
 def _figure(campaigns: dict[str, Any]) -> None:
     import matplotlib
 
@@ -199,6 +250,8 @@ def run() -> dict[str, Any]:
             results["campaigns"][key] = {"label": label, **_campaign_stats(Path(tmp) / key)}
     results["strong_current_m_s"] = STRONG_CURRENT
     results["strong_current"] = _strong_current()
+    results["dynamic_current_cases"] = DYNAMIC_CURRENTS
+    results["dynamic_current"] = _dynamic_current()
     RESULTS.write_text(json.dumps(results, indent=1) + "\n")
     _figure(results["campaigns"])
     return results
@@ -251,6 +304,29 @@ def render(results: dict[str, Any]) -> str:
             f"{1e3 * row['max_grasper_error_after_15s_m']:.2f} | "
             f"{row['max_roll_pitch_error_deg']:.3f} |"
         )
+    lines += [
+        "",
+        'Under the dynamic model (`bluerov-grasp` with `[simulation] model = "dynamic"`), '
+        "the estimate feeds the low-level controller's damping at the relative velocity "
+        "(docs/control.md). The currents (m/s; the varying one adds `amplitude "
+        "sin(2 pi t / period)`):",
+        "",
+    ]
+    for name, case in results["dynamic_current_cases"].items():
+        lines.append(f"- {name}: `{json.dumps(case)}`")
+    lines += [
+        "",
+        "| | largest estimate error from 10 s (mm/s) | final grasper error (mm) | "
+        "velocity tracking RMS | largest tracking error from 5 s |",
+        "|---|---|---|---|---|",
+    ]
+    for label, row in results["dynamic_current"].items():
+        est = row["max_estimate_error_after_10s_m_s"]
+        lines.append(
+            f"| {label} | {'-' if est is None else f'{1e3 * est:.2f}'} | "
+            f"{1e3 * row['final_grasper_error_m']:.3f} | {row['velocity_tracking_rms']:.4f} | "
+            f"{row['max_tracking_error_after_5s']:.4f} |"
+        )
     lines += ["", END]
     return "\n".join(lines)
 
@@ -265,11 +341,18 @@ def _doc_block(text: str) -> str | None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", action="store_true", help="run the measurements")
+    parser.add_argument(
+        "--run-dynamic", action="store_true", help="re-run only the dynamic-model cases"
+    )
     parser.add_argument("--figure", action="store_true", help="redraw the figure from the JSON")
     parser.add_argument("--check", action="store_true", help="exit 1 if the doc differs")
     parser.add_argument("--write", action="store_true", help="put the tables into the doc")
     args = parser.parse_args(argv)
     results = run() if args.run else json.loads(RESULTS.read_text())
+    if args.run_dynamic:
+        results["dynamic_current_cases"] = DYNAMIC_CURRENTS
+        results["dynamic_current"] = _dynamic_current()
+        RESULTS.write_text(json.dumps(results, indent=1) + "\n")
     if args.figure:
         _figure(results["campaigns"])
     table = render(results)

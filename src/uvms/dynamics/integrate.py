@@ -59,6 +59,7 @@ from uvms.dynamics.vehicle import (
     coriolis_forces,
     current_in_body,
     damping_forces,
+    damping_inverse,
     restoring_forces,
     rigid_body_mass_matrix,
 )
@@ -287,12 +288,48 @@ class DynamicsModel:
             g = g + arm_restoring_forces(R_world_body, self.link_centres(joints), self.link_weights)
         return g
 
+    def water_velocity(
+        self, state: FloatArray, tau_body: FloatArray, nu_previous: FloatArray, dt: float
+    ) -> FloatArray:
+        """(3,) the linear velocity through the water that the applied wrench accounts for.
+
+        The controller's model solved for the relative velocity ``nu_r`` on surge, sway and
+        heave, with the acceleration taken from the measured body velocities of two steps::
+
+            D_hat(nu_r) nu_r = [tau - g_hat(eta, q) - C_hat(nu) nu - M_hat (nu - nu_prev) / dt]_1:3
+
+        (:func:`uvms.dynamics.vehicle.damping_inverse`; ``C_hat`` and ``M_hat`` with the added
+        mass, at the ground velocity). With the exact model, in steady motion without
+        rotation, ``nu_1 - nu_r`` is the current in the body frame.
+
+        Args:
+            state: (size,) the state, its ``nu`` the measured body velocity, m/s and rad/s.
+            tau_body: (6,) the wrench the thrusters apply there, N and N m.
+            nu_previous: (6,) the body velocity one step before.
+            dt: The step between the two velocities, s.
+
+        Returns:
+            (3,) ``nu_r``'s linear part, m/s, body frame.
+        """
+        nu = state[NU : NU + 6]
+        R = rotation_of_quaternion(state[QUATERNION : QUATERNION + 4])
+        joints = state[self.layout.joints : self.layout.joints + self.n_joints]
+        cv = self.controller_vehicle
+        force = (
+            tau_body
+            - self.restoring(R, joints, controller=True)
+            - coriolis_forces(self.M_hat, nu)
+            - self.M_hat @ ((nu - nu_previous) / dt)
+        )
+        return damping_inverse(cv.linear_damping[:3], cv.quadratic_damping[:3], force[:3])
+
     def derivative(
         self,
         state: FloatArray,
         zeta_cmd: FloatArray,
         current_world: FloatArray,
         wrench_body: FloatArray,
+        current_estimate_world: FloatArray | None = None,
     ) -> tuple[FloatArray, StageInfo]:
         """The closed loop's ``x_dot`` at ``state`` (module docstring), and what it allocated.
 
@@ -301,6 +338,10 @@ class DynamicsModel:
             zeta_cmd: (6+n,) command ``[nu_cmd, joint rate commands]``.
             current_world: (3,) current, world frame, m/s.
             wrench_body: (6,) external body wrench (tether, contact), N and N m.
+            current_estimate_world: (3,) the controller's estimate ``c_hat`` of the current,
+                world frame, m/s (default none): its damping feed-forward is then evaluated at
+                the estimated relative velocity ``v - [R^T c_hat, 0]``
+                (:mod:`uvms.dynamics.velocity_controller`).
         """
         lay = self.layout
         n = lay.n_joints
@@ -326,6 +367,10 @@ class DynamicsModel:
         # Low-level velocity controller (its own model, no knowledge of the current).
         err = zeta_cmd[:6] - nu
         v_ff = zeta_cmd[:6] if self.gains.feedforward_at == "command" else nu
+        v_damp = v_ff
+        if current_estimate_world is not None:
+            v_damp = v_ff.copy()
+            v_damp[:3] = v_ff[:3] - R.T @ current_estimate_world
         g_hat = (
             restoring_forces(
                 R, self.weight_hat, self.buoyancy_hat, cv.centre_of_gravity, cv.centre_of_buoyancy
@@ -338,7 +383,7 @@ class DynamicsModel:
             err,
             z,
             coriolis_forces(self.M_hat, v_ff),
-            damping_forces(cv.linear_damping, cv.quadratic_damping, v_ff),
+            damping_forces(cv.linear_damping, cv.quadratic_damping, v_damp),
             g_hat,
         )
         thrust, scale = allocate(self.T_pinv, tau_cmd, self.max_forward, self.max_reverse)
@@ -377,6 +422,7 @@ class DynamicsModel:
         dt: float,
         n_inner: int,
         wrench_body: ArrayLike | None = None,
+        current_estimate_world: ArrayLike | None = None,
     ) -> tuple[FloatArray, Diagnostics]:
         """One control step: ``n_inner`` RK4 steps of ``dt / n_inner`` (module docstring).
 
@@ -388,6 +434,8 @@ class DynamicsModel:
             dt: Control step, s.
             n_inner: Number of RK4 steps (see :func:`inner_steps`).
             wrench_body: (6,) external body wrench held over the step, N and N m (default 0).
+            current_estimate_world: (3,) the controller's current estimate, held over the
+                step, m/s (:meth:`derivative`; default none).
 
         Returns:
             The state at ``t + dt`` and the step's :class:`Diagnostics`.
@@ -400,6 +448,11 @@ class DynamicsModel:
         u = as_vector(zeta_cmd, "zeta_cmd", 6 + n)
         c = as_vector(current_world, "current_world", 3)
         w = np.zeros(6) if wrench_body is None else as_vector(wrench_body, "wrench_body", 6)
+        ce = (
+            None
+            if current_estimate_world is None
+            else as_vector(current_estimate_world, "current_estimate_world", 3)
+        )
         if not (math.isfinite(dt) and dt > 0):
             raise InputError(f"dt: expected a finite step > 0, got {dt}")
         if isinstance(n_inner, bool) or not isinstance(n_inner, int | np.integer) or n_inner < 1:
@@ -407,15 +460,15 @@ class DynamicsModel:
         h = dt / int(n_inner)
         scale_min = 1.0
         for _ in range(int(n_inner)):
-            k1, info = self.derivative(x, u, c, w)
+            k1, info = self.derivative(x, u, c, w, ce)
             scale_min = min(scale_min, info.scale)
-            k2, _ = self.derivative(x + 0.5 * h * k1, u, c, w)
-            k3, _ = self.derivative(x + 0.5 * h * k2, u, c, w)
-            k4, _ = self.derivative(x + h * k3, u, c, w)
+            k2, _ = self.derivative(x + 0.5 * h * k1, u, c, w, ce)
+            k3, _ = self.derivative(x + 0.5 * h * k2, u, c, w, ce)
+            k4, _ = self.derivative(x + h * k3, u, c, w, ce)
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             quat = x[QUATERNION : QUATERNION + 4]
             x[QUATERNION : QUATERNION + 4] = quat / np.sqrt(quat @ quat)
-        _, end = self.derivative(x, u, c, w)
+        _, end = self.derivative(x, u, c, w, ce)
         scale_min = min(scale_min, end.scale)
         return x, self.diagnostics(x, end, scale_min)
 

@@ -54,6 +54,7 @@ __all__ = [
     "coriolis_matrix",
     "current_in_body",
     "damping_forces",
+    "damping_inverse",
     "damping_matrix",
     "kinetic_energy",
     "restoring_forces",
@@ -134,6 +135,27 @@ def damping_matrix(linear: FloatArray, quadratic: FloatArray, nu_r: FloatArray) 
 def damping_forces(linear: FloatArray, quadratic: FloatArray, nu_r: FloatArray) -> FloatArray:
     """(6,) ``D(nu_r) nu_r = (D_L + D_Q |nu_r|) nu_r``, N and N m (arguments as above)."""
     return (linear + quadratic * np.abs(nu_r)) * nu_r
+
+
+def damping_inverse(linear: FloatArray, quadratic: FloatArray, force: FloatArray) -> FloatArray:
+    """The relative velocity whose damping is ``force``: the inverse of :func:`damping_forces`.
+
+    Per axis, ``(d_L + d_Q |v|) v = f`` has the one root
+    ``v = 2 f / (d_L + sqrt(d_L^2 + 4 d_Q |f|))`` (``f / d_L`` when ``d_Q = 0``,
+    ``sign(f) sqrt(|f| / d_Q)`` when ``d_L = 0``; written so that neither case divides by 0).
+
+    Args:
+        linear: (k,) linear damping magnitudes ``d_L >= 0``, N s/m.
+        quadratic: (k,) quadratic damping magnitudes ``d_Q >= 0``, N s^2/m^2 (``d_L + d_Q > 0``
+            on every axis: the caller checks).
+        force: (k,) the damping force of each axis, N.
+
+    Returns:
+        (k,) the relative velocity, m/s (0 where the force is 0).
+    """
+    den = linear + np.sqrt(linear * linear + 4.0 * quadratic * np.abs(force))
+    safe = np.where(den > 0.0, den, 1.0)
+    return np.where(force == 0.0, 0.0, 2.0 * force / safe)
 
 
 def restoring_forces(

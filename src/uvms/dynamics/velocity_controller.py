@@ -26,8 +26,10 @@ terms is a choice (``feedforward_at``):
 The controller's model (``M_hat``, ``C_hat``, ``D_hat``, ``g_hat``) is its own: by default the
 plant's numbers, or another :class:`~uvms.model.dynamics_params.VehicleParams` to study a
 mismatch. It does not know the current (its terms use ground velocities); the integrator
-removes the current's steady effect. Its restoring term includes the arm's weight and buoyancy
-at the measured joint angles.
+removes the current's steady effect. With a current observer (``[control.current_observer]``,
+:mod:`uvms.simulation.observer`) it is handed an estimate ``c_hat`` and evaluates its damping
+term at the estimated relative velocity ``v - [R^T c_hat, 0]``. Its restoring term includes
+the arm's weight and buoyancy at the measured joint angles.
 
 Anti-windup (conditional integration): the integrator stops while the thrust allocation
 saturates (scale ``s < 1``, :func:`uvms.dynamics.thrusters.allocate`), and each axis stops at

@@ -22,7 +22,7 @@ import numpy as np
 
 from uvms._validation import FloatArray
 from uvms.dynamics.integrate import DynamicsModel
-from uvms.dynamics.state import POSITION, QUATERNION, rotation_of_quaternion
+from uvms.dynamics.state import NU, POSITION, QUATERNION, rotation_of_quaternion
 from uvms.errors import InputError
 from uvms.simulation.layout import LogLayout
 from uvms.simulation.mission import Mission
@@ -55,9 +55,37 @@ class DynamicPlant:
         self.dt = mission.dt
         self.n_inner = mission.n_inner
         self._wrench = np.zeros(6)
+        #: The wrench the thrusters apply at ``state`` (None before the first step), N, N m.
+        self.tau: FloatArray | None = None
+        self._nu_previous = np.zeros(6)
+        if mission.observer_time_constant is not None:
+            cv = self.model.controller_vehicle
+            if np.any(cv.linear_damping[:3] + cv.quadratic_damping[:3] <= 0.0):
+                raise InputError(
+                    f"mission {mission.name!r}: control.current_observer under the dynamic "
+                    "model needs damping > 0 on surge, sway and heave (the robot's "
+                    f"dynamics.vehicle linear/quadratic damping), got linear "
+                    f"{cv.linear_damping[:3].tolist()}, quadratic "
+                    f"{cv.quadratic_damping[:3].tolist()}"
+                )
+
+    def drift_sample(self) -> FloatArray | None:
+        """The raw current the dynamic observer takes at this state (world frame, m/s):
+        ``R (nu1 - nu_r)`` (:mod:`uvms.simulation.observer`); None before the first step."""
+        if self.tau is None:
+            return None
+        x = self.state
+        nu_r = self.model.water_velocity(x, self.tau, self._nu_previous, self.dt)
+        R = rotation_of_quaternion(x[QUATERNION : QUATERNION + 4])
+        return np.asarray(R @ (x[NU : NU + 3] - nu_r), dtype=np.float64)
 
     def write_row(
-        self, row: FloatArray, layout: LogLayout, zeta: FloatArray, current: FloatArray
+        self,
+        row: FloatArray,
+        layout: LogLayout,
+        zeta: FloatArray,
+        current: FloatArray,
+        current_estimate: FloatArray | None = None,
     ) -> None:
         """Write the dynamic columns of ``row``: actual zeta, thrusts, tracking error.
 
@@ -66,11 +94,13 @@ class DynamicPlant:
             layout: The log layout (a dynamic one).
             zeta: (6+n,) the row's command, m/s and rad/s.
             current: (3,) the world current at the row's time, m/s.
+            current_estimate: (3,) the observer's estimate fed to the low-level controller
+                (None: no observer), m/s.
         """
         actual, thrust, err = layout.actual, layout.thrust, layout.tracking_error
         if actual is None or thrust is None or err is None:
             raise InputError("layout: not a dynamic log layout")
-        _, info = self.model.derivative(self.state, zeta, current, self._wrench)
+        _, info = self.model.derivative(self.state, zeta, current, self._wrench, current_estimate)
         zeta_actual = self.model.layout.zeta(self.state)
         row[actual] = zeta_actual
         row[thrust] = info.thrust
@@ -78,16 +108,20 @@ class DynamicPlant:
         row[err] = float(np.sqrt(diff @ diff))
 
     def advance(
-        self, zeta: FloatArray, current: FloatArray
+        self, zeta: FloatArray, current: FloatArray, current_estimate: FloatArray | None = None
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """One control step under the command ``zeta`` and the world ``current`` (m/s).
+        """One control step under the command ``zeta`` and the world ``current`` (m/s), with
+        the observer's ``current_estimate`` (m/s, None: no observer) in the low-level
+        controller.
 
         Returns:
             The new ``(p_world, R_world_body, joints)`` (m, rotation, rad).
         """
-        self.state, _ = self.model.advance(
-            self.state, zeta, current, self.dt, self.n_inner, self._wrench
+        self._nu_previous = self.state[NU : NU + 6].copy()
+        self.state, diagnostics = self.model.advance(
+            self.state, zeta, current, self.dt, self.n_inner, self._wrench, current_estimate
         )
+        self.tau = diagnostics.tau
         n = self.model.n_joints
         joints = self.model.layout.joints
         x = self.state

@@ -16,7 +16,8 @@ compiled backend implements the same runner protocol (:class:`Runner`) step for 
    ``s_dot (p_obj - sigma_0) + s v_obj``);
 4. scale zeta uniformly into the velocity limits and clip joint rates at the position limits
    (the command before both is logged too); a stuck joint's rate is set to zero; with a
-   current observer, add its feed-forward ``-R^T c_hat`` to the vehicle's linear velocity;
+   current observer, add its feed-forward ``-R^T c_hat`` to the vehicle's linear velocity
+   (under the dynamic model the estimate goes to the low-level controller instead);
    then advance each task's error integral (frozen while inactive or saturated);
 5. log, then integrate one step on SE(3) x R^n (exact exponential map), plus the drift of the
    ocean current if any; under the dynamic model (``[simulation] model = "dynamic"``) zeta
@@ -259,8 +260,12 @@ class ReferenceRunner:
             for spec, integral in zip(specs, self._integral, strict=True)
             if integral is not None
         }
-        if self._observer is not None:
+        if self._observer is not None and self._plant is None:
             self._observer.update(state.position)
+        elif self._observer is not None and self._plant is not None:
+            sample = self._plant.drift_sample()
+            if sample is not None:
+                self._observer.blend(sample)
         try:
             parts = self._controller.contributions(state, refs, alpha, box=box, integrals=integrals)
         except SingularityError as exc:
@@ -283,8 +288,9 @@ class ReferenceRunner:
                 zeta[6:] = clamp_joint_rates(zeta[6:], self._joints, limits, m.dt)
         if dist is not None and dist.stuck_joint is not None and dist.is_stuck(t):
             zeta[6 + dist.stuck_joint] = 0.0
-        if self._observer is not None:
+        if self._observer is not None and self._plant is None:
             self._observer.feed_forward(zeta, state.R_world_body)
+        estimate = None if self._observer is None else self._observer.estimate
         self._advance_integrals(state, refs, alpha, task_scales)
         row[lay.t] = t
         row[lay.q] = q
@@ -311,7 +317,7 @@ class ReferenceRunner:
             row[lay.current_estimate] = self._observer.estimate if self._observer else 0.0
         if self._plant is not None:
             current = dist.current_at(t) if dist is not None else np.zeros(3)
-            self._plant.write_row(row, lay, zeta, current)
+            self._plant.write_row(row, lay, zeta, current, estimate)
         self._k += 1
         diverged = divergence(row, lay, t)
         if diverged is not None:
@@ -319,7 +325,7 @@ class ReferenceRunner:
             return True
         if k < self._steps and self._plant is not None:
             current = dist.current_at(t) if dist is not None else np.zeros(3)
-            self._p, self._R, self._joints = self._plant.advance(zeta, current)
+            self._p, self._R, self._joints = self._plant.advance(zeta, current, estimate)
         elif k < self._steps:
             self._p, self._R = se3_step(self._p, self._R, zeta[:6], m.dt)
             if dist is not None and dist.has_current:

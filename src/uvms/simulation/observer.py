@@ -28,6 +28,22 @@ estimates the world-frame drift ``c_hat`` from the measured positions:
 (``p_m``, ``R_m``: the measured, possibly noisy, position and attitude; ``nu1``: the applied
 linear body velocity; ``c_hat[0] = 0``). The controller feeds it forward: the applied
 ``nu1`` gets ``-R_m^T c_hat``, then each linear component is clipped to its velocity limit.
+
+**Under the dynamic model** (``[simulation] model = "dynamic"``) the vehicle's low-level
+velocity controller makes the ground velocity follow the command, so the current shows up as
+a force, not as a drift, and the difference above tends to 0 whatever the current. The same
+first-order observer then compares the measured ground velocity with the velocity through the
+water that the applied thrust accounts for (the controller's model solved for ``nu_r``,
+:meth:`uvms.dynamics.DynamicsModel.water_velocity`)::
+
+    c_hat[k] = c_hat[k-1] + g (R[k] (nu1[k] - nu_r[k]) - c_hat[k-1])
+
+from the second step on (``nu``, ``R``: the body velocity and attitude of the dynamic state,
+which the low-level controller reads without noise; the thrust of step ``k`` is the one
+allocated at that state under the previous command). The estimate is fed forward in the
+low-level controller, at the relative velocity: its damping term is evaluated at
+``v - [R^T c_hat, 0]`` (:meth:`uvms.dynamics.DynamicsModel.derivative`), and the kinematic
+command is left as it is.
 """
 
 from __future__ import annotations
@@ -96,8 +112,14 @@ class CurrentObserver:
         only remembers it)."""
         if self._p_prev is not None:
             v_measured = (p_measured - self._p_prev) / self.dt
-            self.estimate = self.estimate + self.gain * (v_measured - self._v_cmd - self.estimate)
+            self.blend(v_measured - self._v_cmd)
         self._p_prev = np.array(p_measured, dtype=np.float64)
+
+    def blend(self, sample: FloatArray) -> None:
+        """One step of the filter towards a raw current ``sample`` (3,), world frame, m/s:
+        ``c_hat <- c_hat + g (sample - c_hat)`` (the dynamic model's update calls it directly,
+        module docstring)."""
+        self.estimate = self.estimate + self.gain * (sample - self.estimate)
 
     def feed_forward(self, zeta: FloatArray, R_world_body: FloatArray) -> None:
         """Add ``-R^T c_hat`` to the linear body velocity ``zeta[:3]`` in place, clipped to the

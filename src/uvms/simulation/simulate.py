@@ -44,8 +44,22 @@ def prepare_mission(mission: Mission, method: str | None) -> Mission:
 
 
 def mission_extras(mission: Mission) -> dict[str, Any]:
-    """Summary entries that describe the mission's disturbances and moving object."""
+    """Summary entries that describe the mission's disturbances, its disturbance rejection
+    (integral gains and the current observer, when it has them) and its moving object."""
     out: dict[str, Any] = {}
+    integral = {
+        s.task.name: {
+            "ki": s.task.ki,
+            "integral_limit": None if math.isinf(s.task.integral_limit) else s.task.integral_limit,
+        }
+        for s in mission.tasks
+        if s.task.ki != 0.0
+    }
+    if integral or mission.observer_time_constant is not None:
+        out["disturbance_rejection"] = {
+            "integral": integral,
+            "current_observer_time_constant_s": mission.observer_time_constant,
+        }
     d = mission.disturbances
     if d is not None:
         out["disturbances"] = {

@@ -42,6 +42,7 @@ __all__ = [
     "derivative_kernel",
     "fp_offsets",
     "pack",
+    "water_velocity_kernel",
     "work_size",
 ]
 
@@ -412,8 +413,11 @@ def arm_moment_kernel(x, fp, ip):  # type: ignore[no-untyped-def]
 
 
 @jit
-def derivative_kernel(x, u, cw, wext, fp, ip, work, xdot):  # type: ignore[no-untyped-def]
+def derivative_kernel(x, u, cw, ce, wext, fp, ip, work, xdot):  # type: ignore[no-untyped-def]
     """The closed loop's ``x_dot`` (:meth:`uvms.dynamics.DynamicsModel.derivative`).
+
+    ``cw`` (3,): the world current; ``ce`` (3,): the controller's estimate of it (zeros when
+    it has none: the damping feed-forward is then at ``v`` exactly).
 
     Writes ``xdot``; the thrusts, applied and commanded wrenches go to ``work`` (offsets of
     :func:`_work_offsets`); returns the allocation scale. The 6-vectors are scalars (tuples):
@@ -461,9 +465,13 @@ def derivative_kernel(x, u, cw, wext, fp, ip, work, xdot):  # type: ignore[no-un
         c0, c1, c2, c3, c4, c5 = _coriolis(fp, O_MHAT, f0, f1, f2, f3, f4, f5)
         t0, t1, t2, t3, t4, t5 = t0 + c0, t1 + c1, t2 + c2, t3 + c3, t4 + c4, t5 + c5
     if ip[IP_FF_DAMPING] == 1:
-        t0 = t0 + _damp(fp, O_DLH, O_DQH, 0, f0)
-        t1 = t1 + _damp(fp, O_DLH, O_DQH, 1, f1)
-        t2 = t2 + _damp(fp, O_DLH, O_DQH, 2, f2)
+        # at the estimated relative velocity v - R^T c_hat
+        h0 = f0 - ((r00 * ce[0] + r10 * ce[1]) + r20 * ce[2])
+        h1 = f1 - ((r01 * ce[0] + r11 * ce[1]) + r21 * ce[2])
+        h2 = f2 - ((r02 * ce[0] + r12 * ce[1]) + r22 * ce[2])
+        t0 = t0 + _damp(fp, O_DLH, O_DQH, 0, h0)
+        t1 = t1 + _damp(fp, O_DLH, O_DQH, 1, h1)
+        t2 = t2 + _damp(fp, O_DLH, O_DQH, 2, h2)
         t3 = t3 + _damp(fp, O_DLH, O_DQH, 3, f3)
         t4 = t4 + _damp(fp, O_DLH, O_DQH, 4, f4)
         t5 = t5 + _damp(fp, O_DLH, O_DQH, 5, f5)
@@ -554,12 +562,49 @@ def derivative_kernel(x, u, cw, wext, fp, ip, work, xdot):  # type: ignore[no-un
 
 
 @jit
-def advance_kernel(x0, u, cw, wext, dt, n_inner, fp, ip, work, x_out, diag):  # type: ignore[no-untyped-def]
+def water_velocity_kernel(x, tau, nu_prev, dt, fp, ip, out):  # type: ignore[no-untyped-def]
+    """``out`` (3,) <- the linear velocity through the water the wrench ``tau`` accounts for
+    (:meth:`uvms.dynamics.DynamicsModel.water_velocity`; ``nu_prev`` (6,), ``dt`` s)."""
+    nl = ip[IP_NL]
+    qw, qx, qy, qz = x[3], x[4], x[5], x[6]
+    norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    w, a, b, c = qw / norm, qx / norm, qy / norm, qz / norm
+    k0, k1, k2 = 2.0 * (a * c - w * b), 2.0 * (b * c + w * a), 1.0 - 2.0 * (a * a + b * b)
+    n0, n1, n2, n3, n4, n5 = x[NU], x[NU + 1], x[NU + 2], x[NU + 3], x[NU + 4], x[NU + 5]
+    ga0 = ga1 = ga2 = 0.0
+    if nl > 0:
+        wsum = fp[O_WARM]
+        ga0, ga1, ga2 = -wsum * k0, -wsum * k1, -wsum * k2
+    g0, g1, g2, _, _, _ = _restoring(k0, k1, k2, fp[O_WBH], fp[O_WBH + 1], fp, O_RGH, O_RBH)
+    c0, c1, c2, _, _, _ = _coriolis(fp, O_MHAT, n0, n1, n2, n3, n4, n5)
+    m0, m1, m2, _, _, _ = _mv6(
+        fp, O_MHAT, (n0 - nu_prev[0]) / dt, (n1 - nu_prev[1]) / dt, (n2 - nu_prev[2]) / dt,
+        (n3 - nu_prev[3]) / dt, (n4 - nu_prev[4]) / dt, (n5 - nu_prev[5]) / dt,
+    )  # fmt: skip
+    out[0] = _damp_inverse(fp, 0, ((tau[0] - (g0 + ga0)) - c0) - m0)
+    out[1] = _damp_inverse(fp, 1, ((tau[1] - (g1 + ga1)) - c1) - m1)
+    out[2] = _damp_inverse(fp, 2, ((tau[2] - (g2 + ga2)) - c2) - m2)
+
+
+@jit(inline="always")
+def _damp_inverse(fp, i, f):  # type: ignore[no-untyped-def]
+    """The controller's inverse damping on axis i
+    (:func:`uvms.dynamics.vehicle.damping_inverse`)."""
+    if f == 0.0:
+        return 0.0
+    dl = fp[O_DLH + i]
+    den = dl + math.sqrt(dl * dl + 4.0 * fp[O_DQH + i] * abs(f))
+    return 2.0 * f / den
+
+
+@jit
+def advance_kernel(x0, u, cw, ce, wext, dt, n_inner, fp, ip, work, x_out, diag):  # type: ignore[no-untyped-def]
     """One control step (:meth:`uvms.dynamics.DynamicsModel.advance`), no allocation.
 
     Args:
         x0: (nx,) state at the start (not modified).
-        u: (6+n,) command; cw: (3,) world current; wext: (6,) external wrench.
+        u: (6+n,) command; cw: (3,) world current; ce: (3,) the controller's estimate of
+            it (:func:`derivative_kernel`); wext: (6,) external wrench.
         dt: Control step, s; n_inner: RK4 steps.
         fp, ip: :func:`pack`; work: (:func:`work_size`,) scratch.
         x_out: (nx,) the state at ``t + dt``.
@@ -580,17 +625,17 @@ def advance_kernel(x0, u, cw, wext, dt, n_inner, fp, ip, work, x_out, diag):  # 
     sixth = h / 6.0
     scale_min = 1.0
     for _ in range(n_inner):
-        s = derivative_kernel(x_out, u, cw, wext, fp, ip, work, k1)
+        s = derivative_kernel(x_out, u, cw, ce, wext, fp, ip, work, k1)
         scale_min = min(scale_min, s)
         for i in range(nx):
             xs[i] = x_out[i] + half * k1[i]
-        derivative_kernel(xs, u, cw, wext, fp, ip, work, k2)
+        derivative_kernel(xs, u, cw, ce, wext, fp, ip, work, k2)
         for i in range(nx):
             xs[i] = x_out[i] + half * k2[i]
-        derivative_kernel(xs, u, cw, wext, fp, ip, work, k3)
+        derivative_kernel(xs, u, cw, ce, wext, fp, ip, work, k3)
         for i in range(nx):
             xs[i] = x_out[i] + h * k3[i]
-        derivative_kernel(xs, u, cw, wext, fp, ip, work, k4)
+        derivative_kernel(xs, u, cw, ce, wext, fp, ip, work, k4)
         for i in range(nx):
             x_out[i] = x_out[i] + sixth * (((k1[i] + 2.0 * k2[i]) + 2.0 * k3[i]) + k4[i])
         n = math.sqrt(
@@ -598,7 +643,7 @@ def advance_kernel(x0, u, cw, wext, dt, n_inner, fp, ip, work, x_out, diag):  # 
         )
         for i in range(3, 7):
             x_out[i] = x_out[i] / n
-    s = derivative_kernel(x_out, u, cw, wext, fp, ip, work, k1)
+    s = derivative_kernel(x_out, u, cw, ce, wext, fp, ip, work, k1)
     scale_min = min(scale_min, s)
     w_thr, w_tau, w_tauc = wo[5], wo[6], wo[7]
     for j in range(nt):
@@ -631,6 +676,7 @@ class NumbaDynamics:
         self.work = np.zeros(work_size(model.n_joints, model.n_thrusters, nl))
         self._diag = np.zeros(model.n_thrusters + 13)
         self._zero_wrench = np.zeros(6)
+        self._no_estimate = np.zeros(3)
 
     @property
     def layout(self) -> StateLayout:
@@ -647,13 +693,16 @@ class NumbaDynamics:
         n_inner: int,
         out_state: FloatArray,
         out_diag: FloatArray,
+        current_estimate_world: FloatArray | None = None,
     ) -> None:
         """:func:`advance_kernel` on float64 arrays, unchecked (for a loop that checked once).
 
-        ``out_diag`` (n_thrusters + 13,) receives ``[thrust, scale_min, tau, tau_cmd]``.
+        ``out_diag`` (n_thrusters + 13,) receives ``[thrust, scale_min, tau, tau_cmd]``;
+        ``current_estimate_world`` (3,): the controller's estimate (default none).
         """
+        ce = self._no_estimate if current_estimate_world is None else current_estimate_world
         advance_kernel(
-            state, zeta_cmd, current_world, wrench_body, dt, n_inner, self.fp, self.ip,
+            state, zeta_cmd, current_world, ce, wrench_body, dt, n_inner, self.fp, self.ip,
             self.work, out_state, out_diag,
         )  # fmt: skip
 
@@ -665,6 +714,7 @@ class NumbaDynamics:
         dt: float,
         n_inner: int,
         wrench_body: ArrayLike | None = None,
+        current_estimate_world: ArrayLike | None = None,
     ) -> tuple[FloatArray, Diagnostics]:
         """As :meth:`uvms.dynamics.DynamicsModel.advance` (same checks, same outputs).
 
@@ -677,12 +727,17 @@ class NumbaDynamics:
         u = as_vector(zeta_cmd, "zeta_cmd", 6 + n)
         c = as_vector(current_world, "current_world", 3)
         w = self._zero_wrench if wrench_body is None else as_vector(wrench_body, "wrench_body", 6)
+        ce = (
+            None
+            if current_estimate_world is None
+            else as_vector(current_estimate_world, "current_estimate_world", 3)
+        )
         if not (math.isfinite(dt) and dt > 0):
             raise InputError(f"dt: expected a finite step > 0, got {dt}")
         if isinstance(n_inner, bool) or not isinstance(n_inner, int | np.integer) or n_inner < 1:
             raise InputError(f"n_inner: expected an integer >= 1, got {n_inner!r}")
         out = np.empty_like(x)
-        self.advance_into(x, u, c, w, float(dt), int(n_inner), out, self._diag)
+        self.advance_into(x, u, c, w, float(dt), int(n_inner), out, self._diag, ce)
         nt = m.n_thrusters
         d = self._diag
         info = StageInfo(
@@ -697,14 +752,32 @@ class NumbaDynamics:
         zeta_cmd: ArrayLike,
         current_world: ArrayLike,
         wrench_body: ArrayLike,
+        current_estimate_world: ArrayLike | None = None,
     ) -> tuple[FloatArray, float]:
         """``(x_dot, scale)`` of :func:`derivative_kernel` (for the parity tests)."""
         m = self.model
         x = m.layout.check(state)
         xdot = np.empty_like(x)
+        ce = (
+            self._no_estimate
+            if current_estimate_world is None
+            else as_vector(current_estimate_world, "current_estimate_world", 3)
+        )
         scale = derivative_kernel(
             x, as_vector(zeta_cmd, "zeta_cmd", 6 + m.n_joints),
-            as_vector(current_world, "current_world", 3), as_vector(wrench_body, "wrench_body", 6),
-            self.fp, self.ip, self.work, xdot,
+            as_vector(current_world, "current_world", 3), ce,
+            as_vector(wrench_body, "wrench_body", 6), self.fp, self.ip, self.work, xdot,
         )  # fmt: skip
         return xdot, float(scale)
+
+    def water_velocity(
+        self, state: ArrayLike, tau_body: ArrayLike, nu_previous: ArrayLike, dt: float
+    ) -> FloatArray:
+        """:func:`water_velocity_kernel` (:meth:`uvms.dynamics.DynamicsModel.water_velocity`)."""
+        x = self.model.layout.check(state)
+        out = np.empty(3)
+        water_velocity_kernel(
+            x, as_vector(tau_body, "tau_body", 6), as_vector(nu_previous, "nu_previous", 6),
+            float(dt), self.fp, self.ip, out,
+        )  # fmt: skip
+        return out

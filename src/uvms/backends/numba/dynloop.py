@@ -24,13 +24,14 @@ from uvms.backends.numba.dynamics import (
     _work_offsets,
     advance_kernel,
     derivative_kernel,
+    water_velocity_kernel,
 )
 from uvms.backends.numba.views import fview
 from uvms.simulation.dynamic import DynamicPlant
 from uvms.simulation.layout import LogLayout
 from uvms.simulation.mission import Mission
 
-__all__ = ["current_at", "dynamic_advance", "dynamic_row", "pack_dynamic"]
+__all__ = ["current_at", "dynamic_advance", "dynamic_observe", "dynamic_row", "pack_dynamic"]
 
 IntArray = NDArray[np.int64]
 
@@ -45,7 +46,8 @@ D_COUNT = 5
 @jit(inline="always")
 def _state_offsets(nj, nt):  # type: ignore[no-untyped-def]
     """Offsets in ``dyn_s``: x, x_next, x_dot (nx each), diagnostics (nt + 13), current (3),
-    external wrench (6), and the size."""
+    external wrench (6), the controller's current estimate (3), the body velocity of the step
+    before (6), the flag "a step was taken" (1), and the size."""
     nx = 19 + 2 * nj
     s_x = 0
     s_next = s_x + nx
@@ -53,8 +55,11 @@ def _state_offsets(nj, nt):  # type: ignore[no-untyped-def]
     s_diag = s_dot + nx
     s_cw = s_diag + nt + 13
     s_wext = s_cw + 3
-    size = s_wext + 6
-    return s_x, s_next, s_dot, s_diag, s_cw, s_wext, size
+    s_ce = s_wext + 6
+    s_nup = s_ce + 3
+    s_stepped = s_nup + 6
+    size = s_stepped + 1
+    return s_x, s_next, s_dot, s_diag, s_cw, s_wext, s_ce, s_nup, s_stepped, size
 
 
 @jit
@@ -85,7 +90,8 @@ def dynamic_row(row, zeta, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w):  # type: ignore[n
     xdot = fview(dyn_s, so[2], nx)
     cw = fview(dyn_s, so[4], 3)
     wext = fview(dyn_s, so[5], 6)
-    derivative_kernel(x, zeta, cw, wext, dyn_f, dyn_p, dyn_w, xdot)
+    ce = fview(dyn_s, so[6], 3)
+    derivative_kernel(x, zeta, cw, ce, wext, dyn_f, dyn_p, dyn_w, xdot)
     w_thr = _work_offsets(nj, nt, nl)[5]
     c_act, c_thr = dyn_i[D_COL_ACTUAL], dyn_i[D_COL_THRUST]
     for j in range(nt):
@@ -112,7 +118,12 @@ def dynamic_advance(p, R, joints, zeta, dt, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w): 
     diag = fview(dyn_s, so[3], nt + 13)
     cw = fview(dyn_s, so[4], 3)
     wext = fview(dyn_s, so[5], 6)
-    advance_kernel(x, zeta, cw, wext, dt, dyn_i[D_NINNER], dyn_f, dyn_p, dyn_w, x_next, diag)
+    ce = fview(dyn_s, so[6], 3)
+    nup = fview(dyn_s, so[7], 6)
+    advance_kernel(x, zeta, cw, ce, wext, dt, dyn_i[D_NINNER], dyn_f, dyn_p, dyn_w, x_next, diag)
+    for i in range(6):
+        nup[i] = x[7 + i]
+    dyn_s[so[8]] = 1.0
     for i in range(nx):
         x[i] = x_next[i]
     for r in range(3):
@@ -137,6 +148,31 @@ def dynamic_advance(p, R, joints, zeta, dt, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w): 
     )
     for j in range(nj):
         joints[j] = x[13 + j]
+
+
+@jit
+def dynamic_observe(obs, R, gain, dt, dyn_f, dyn_p, dyn_s):  # type: ignore[no-untyped-def]
+    """The dynamic model's observer update (:class:`uvms.simulation.observer.CurrentObserver`
+    with :meth:`uvms.simulation.dynamic.DynamicPlant.drift_sample`): ``obs[:3]`` (c_hat)
+    moves towards ``R (nu1 - nu_r)`` from the second step on (``R`` (3, 3): the state's
+    attitude, as :func:`dynamic_advance` reads it out), and the controller's estimate in
+    ``dyn_s`` takes its value."""
+    nj, nt = dyn_p[0], dyn_p[1]
+    nx = 19 + 2 * nj
+    so = _state_offsets(nj, nt)
+    x = fview(dyn_s, so[0], nx)
+    ce = fview(dyn_s, so[6], 3)
+    if dyn_s[so[8]] != 0.0:
+        tau = fview(dyn_s, so[3] + nt + 1, 6)
+        nup = fview(dyn_s, so[7], 6)
+        vr = fview(dyn_s, so[2], 3)  # the derivative's slot as scratch (dynamic_row rewrites it)
+        water_velocity_kernel(x, tau, nup, dt, dyn_f, dyn_p, vr)
+        d0, d1, d2 = x[7] - vr[0], x[8] - vr[1], x[9] - vr[2]
+        for r in range(3):
+            sample = (R[r, 0] * d0 + R[r, 1] * d1) + R[r, 2] * d2
+            obs[r] = obs[r] + gain * (sample - obs[r])
+    for r in range(3):
+        ce[r] = obs[r]
 
 
 def pack_dynamic(

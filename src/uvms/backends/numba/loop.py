@@ -25,7 +25,13 @@ from numpy.typing import ArrayLike, NDArray
 from uvms._validation import FloatArray
 from uvms.backends.numba._jit import jit
 from uvms.backends.numba.controller import raise_for_status
-from uvms.backends.numba.dynloop import current_at, dynamic_advance, dynamic_row, pack_dynamic
+from uvms.backends.numba.dynloop import (
+    current_at,
+    dynamic_advance,
+    dynamic_observe,
+    dynamic_row,
+    pack_dynamic,
+)
 from uvms.backends.numba.integrate import se3_step
 from uvms.backends.numba.layout import (
     F_LOWER,
@@ -448,7 +454,9 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
                     sd[r] = 0.0
                     rate[r] = 0.0
                     act[r] = 0.0
-        if obs_gain > 0.0:
+        if obs_gain > 0.0 and dynamic:
+            dynamic_observe(obs, R, obs_gain, dt, dyn_f, dyn_p, dyn_s)
+        elif obs_gain > 0.0:
             _observe(obs, qn if noisy else q, dt, obs_gain, k)
         _integral_bias(integ, kir, bias)
         status = solve(sd, rate, bias, act, singular, fp, ip, w, iw, cmd)
@@ -501,7 +509,7 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
                     zeta[6 + j] = min(max(zeta[6 + j], lo), hi)
         if stuck >= 0 and t >= stuck_from - 1e-12:
             zeta[6 + stuck] = 0.0
-        if obs_gain > 0.0:
+        if obs_gain > 0.0 and not dynamic:
             _feed_forward(obs, zeta, Rm, vlim)
         _advance_integrals(sd, act, tscale, dt, fp, ip, w, kir, ilim, integ, ei, geo)
         # the row
