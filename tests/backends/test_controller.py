@@ -25,6 +25,7 @@ from uvms.errors import ControlError, InputError, SingularityError, UnsupportedE
 from uvms.model.rotations import PITCH_SINGULARITY_TOL
 from uvms.simulation import Mission
 from uvms.tasks import (
+    TASK_TYPES,
     Depth,
     GrasperPosition,
     Heading,
@@ -358,3 +359,27 @@ def test_compiled_api_misuse_is_an_input_error_not_a_raw_error_or_a_truncation(
     fast = FastController(robot, [GrasperPosition([1.0, 2.0, 3.0])])
     with pytest.raises(InputError, match=match):
         call(fast)  # type: ignore[operator]
+
+
+def test_a_new_compiled_controller_starts_with_every_inequality_row_off(mission: Mission) -> None:
+    """The on/off state of the inequality rows (the hysteresis of the on/off methods) is
+    scratch the controller carries between steps; it starts off, as in the reference, whatever
+    memory the allocator hands out. The heap is dirtied with blocks of the scratch's own size
+    before each controller is built (the old ``np.empty`` scratch then started some rows on)."""
+    robot = mission.robot
+    tasks = [cls.example(robot) for cls in TASK_TYPES.values()]
+    for i, t in enumerate(tasks):
+        t.name = f"t{i}"
+    size = FastController(robot, tasks, "paper").packed.iwork_size
+    rng = np.random.default_rng(3)
+    for q in random_states(robot, 40, seed=11):
+        refs = {t.name: (t.target + rng.normal(0, 0.3, t.dim), np.zeros(t.dim)) for t in tasks}
+        try:
+            expected = Controller(robot, tasks, "paper", backend="numpy").solve(q, refs)
+        except SingularityError:
+            continue
+        for _ in range(8):
+            junk = np.full(size, 7, dtype=np.int64)
+            del junk
+        got = Controller(robot, tasks, "paper", backend="numba").solve(q, refs)
+        np.testing.assert_allclose(got, expected, rtol=0.0, atol=1e-9)

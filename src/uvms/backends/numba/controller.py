@@ -122,8 +122,9 @@ class NumbaController:
         self._dof = p.dof
         self._shape = (p.dof,)
         self._m = p.m_total
-        self._work = np.empty(p.work_size)
-        self._iwork = np.empty(p.iwork_size, dtype=np.int64)
+        self._work = np.zeros(p.work_size)
+        # zeros: the on/off state of the inequality rows starts off, as in the reference
+        self._iwork = np.zeros(p.iwork_size, dtype=np.int64)
         self._zero_rate = np.zeros(p.m_total)
         self._ones = np.ones(p.m_total)
         #: Rows of each task in the flat reference arrays, by task name.
