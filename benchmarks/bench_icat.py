@@ -108,6 +108,15 @@ def versus_mink(repeats: int) -> tuple[list[dict[str, Any]], list[str]]:
             cases.append(
                 (f"NumbaController.step, {method}, no saturation (numba)", lambda c=flat: c.step(q))
             )
+            sat = NumbaController(
+                robot, tasks, method, mission.damping, mission.weights, saturate=True
+            )
+            cases.append(
+                (
+                    f"NumbaController.step, {method}, saturate=True (one compiled call)",
+                    lambda c=sat: c.step(q),
+                )
+            )
 
             def compiled_saturated(c: NumbaController = flat) -> None:
                 incs = np.array(c.contributions(q))
@@ -222,7 +231,7 @@ def main() -> None:
         for label, prefix, limit in (
             (
                 "compiled icat step (+ compiled saturation) <= mink / 10",
-                "NumbaController.contributions + compiled saturate_levels, icat",
+                "NumbaController.step, icat, saturate=True",
                 mk / 10.0,
             ),
             ("uvms.Controller icat step <= mink / 10", "uvms.Controller.solve, icat", mk / 10.0),

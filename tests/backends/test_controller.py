@@ -289,13 +289,20 @@ def test_controller_saturates_into_the_robot_limits_when_asked(mission: Mission)
         assert scales[0] < 1.0 and list(scales) == sorted(scales, reverse=True)
 
 
-def test_hqp_has_no_compiled_twin_and_auto_says_so(mission: Mission) -> None:
+def test_hqp_runs_its_compiled_stack_and_the_mission_loop_refuses_it(mission: Mission) -> None:
+    """ "hqp": the compiled controller builds the rows and calls DAQP (no notice on "auto");
+    the compiled mission loop cannot call DAQP and says so by name."""
     tasks = [s.task for s in mission.tasks]
+    fast = FastController(mission.robot, tasks, "hqp")
+    auto = Controller(mission.robot, tasks, "hqp")
+    assert auto.backend == "numba" and auto.backend_note is None
+    q = np.array(mission.q0, dtype=float)
+    ref = Controller(mission.robot, tasks, "hqp", backend="numpy")
+    np.testing.assert_allclose(fast.step(q), ref.solve(q), rtol=0, atol=1e-9)
     with pytest.raises(UnsupportedError, match="hqp"):
-        FastController(mission.robot, tasks, "hqp")
-    with pytest.warns(UserWarning, match="hqp"):
-        auto = Controller(mission.robot, tasks, "hqp")
-    assert auto.backend == "numpy"
+        fast.step_batch(q[None, :])
+    with pytest.raises(UnsupportedError, match="hqp"):
+        uvms.simulate(mission.with_method("hqp"), backend="numba")
 
 
 @pytest.mark.parametrize("method", ["icat", "paper", "classical"])

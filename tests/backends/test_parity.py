@@ -31,6 +31,7 @@ import uvms
 from uvms import Controller, Robot
 from uvms.backends.numba.priority import METHOD_CODES
 from uvms.control import METHODS
+from uvms.control.saturation import saturate_levels
 from uvms.simulation import Mission, TaskSpec
 from uvms.simulation.mission import _MissionSchema, mission_from_dict
 from uvms.tasks import TASK_TYPES, Task
@@ -188,6 +189,157 @@ def test_each_task_type_steps_alike_on_both_backends(type_name: str, method: str
                 z_fast = fast.solve(q, refs, active)
                 err = float(np.max(np.abs(z_fast - z_ref)))
                 assert err <= STEP_TOL, f"{type_name} on {robot.name}: |dzeta| = {err:.3e}"
+
+
+@pytest.mark.parametrize("method", COMPILED)
+def test_the_saturated_step_agrees_on_both_backends(method: str) -> None:
+    """``saturate=True`` (the compiled step saturates in its own call), tight velocity limits
+    so the saturation binds on most states, random references, rates and activity subsets:
+
+    - every task type in one stack: the compiled saturated zeta is the NumPy
+      ``saturate_levels`` of the compiled increments (to 1e-12; the lower levels of that stack
+      are round-off in the null space above, and the saturation's scale of a round-off level
+      is round-off itself, so the two backends' increments, equal to 1e-15, need not give
+      one scale);
+    - stacks of three task types (levels that are not round-off): zeta to STEP_TOL against
+      the NumPy reference, inside the limits."""
+    for robot in robots():
+        tight = replace(
+            robot,
+            vehicle_velocity_limits=np.full(6, 0.05),
+            joint_velocity_limits=np.full(robot.n_joints, 0.04),
+            **({"chain": None} if robot.dh is not None else {}),  # a DH robot rebuilds it
+        )
+        limits = tight.velocity_limits
+        rng = np.random.default_rng(11)
+        every = examples(tight)
+        stacks = [every] + [every[k : k + 3] for k in range(0, len(every) - 2, 3)]
+        bound = 0
+        for si, stack in enumerate(stacks):
+            ref = Controller(tight, stack, method, backend="numpy", saturate=True)
+            fast = Controller(tight, stack, method, backend="numba", saturate=True)
+            raw = uvms.backends.numba.NumbaController(tight, stack, method)
+            for q in random_states(tight, 12, seed=3 + si):
+                refs = {
+                    t.name: (t.target + rng.normal(0, 0.3, t.dim), rng.normal(0, 0.2, t.dim))
+                    for t in stack
+                }
+                active = list(rng.random(len(stack)) < 0.8)
+                try:
+                    z_ref = ref.solve(q, refs, active)
+                except uvms.SingularityError:
+                    with pytest.raises(uvms.SingularityError):
+                        fast.solve(q, refs, active)
+                    continue
+                z_fast = fast.solve(q, refs, active)
+                assert np.all(np.abs(z_fast) <= limits)
+                parts = raw.contributions(q, refs, np.asarray(active, dtype=float))
+                twin = saturate_levels(parts, limits)[0]
+                np.testing.assert_allclose(z_fast, twin, rtol=0, atol=1e-12)
+                bound += bool(np.any(np.abs(sum(parts)) > limits))
+                if si > 0:
+                    err = float(np.max(np.abs(z_fast - z_ref)))
+                    assert err <= STEP_TOL, f"{method} on {robot.name}: |dzeta| = {err:.3e}"
+        assert bound >= 10, f"the saturation bound on {bound} states only"
+
+
+#: zeta of "hqp" on a well-posed stack: DAQP gets rows equal to round-off (checked to
+#: HQP_ROW_TOL below); its soft-constraint solve may amplify that round-off by its conditioning.
+HQP_ROW_TOL = 1e-12
+
+
+@pytest.mark.parametrize("saturate", [False, True])
+def test_hqp_feeds_daqp_the_same_rows_on_both_backends(
+    saturate: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """ "hqp" builds the hierarchy's rows in one compiled call: every task type (in stacks of
+    four and all together), random references, rates and activity subsets, dense weights
+    on the full stack: the same rows, bounds and break points reach DAQP (to HQP_ROW_TOL),
+    the same exceptions are raised, and the row activations agree. (zeta itself is DAQP's
+    output; on these random, mostly conflicting stacks its conditioning amplifies
+    round-off, so it is compared on a well-posed mission in the next test.)"""
+    from uvms.control.methods import hqp as hqp_module
+
+    seen: list[tuple[np.ndarray, ...]] = []
+    run = hqp_module._run_daqp
+
+    def spy(H: Any, A: Any, bu: Any, bl: Any, sense: Any, bp: Any, rho: Any, it: Any) -> Any:
+        seen.append((H.copy(), A.copy(), bu.copy(), bl.copy(), bp.copy()))
+        return run(H, A, bu, bl, sense, bp, rho, it)
+
+    monkeypatch.setattr(hqp_module, "_run_daqp", spy)
+    compared = 0
+    for robot in robots():
+        rng = np.random.default_rng(5)
+        every = examples(robot)
+        A = rng.normal(size=(robot.dof, robot.dof))
+        W = A @ A.T + robot.dof * np.eye(robot.dof)
+        for stack, weights in (
+            (every[:4], None),
+            (every[4:8], None),
+            (every[8:], None),
+            (every, W),
+        ):
+            kw: dict[str, Any] = {"weights": weights, "saturate": saturate}
+            ref = Controller(robot, stack, "hqp", backend="numpy", **kw)
+            fast = Controller(robot, stack, "hqp", backend="numba", **kw)
+            assert fast.backend == "numba"
+            for q in random_states(robot, 6, seed=len(stack)):
+                refs = {
+                    t.name: (t.target + rng.normal(0, 0.3, t.dim), rng.normal(0, 0.2, t.dim))
+                    for t in stack
+                }
+                active = list(rng.random(len(stack)) < 0.8)
+                outcome = []
+                for ctrl in (ref, fast):
+                    seen.clear()
+                    try:
+                        ctrl.solve(q, refs, active)
+                        outcome.append(None)
+                    except (uvms.SingularityError, uvms.ControlError) as exc:
+                        outcome.append(type(exc))
+                    outcome.append(seen[0] if seen else None)
+                err_ref, rows_ref, err_fast, rows_fast = outcome
+                if err_ref is uvms.SingularityError or err_fast is uvms.SingularityError:
+                    assert err_ref is err_fast
+                    continue
+                assert (rows_ref is None) == (rows_fast is None)
+                if rows_ref is not None:
+                    for x, y in zip(rows_ref, rows_fast, strict=True):
+                        assert x.shape == y.shape
+                        np.testing.assert_allclose(y, x, rtol=HQP_ROW_TOL, atol=HQP_ROW_TOL)
+                    compared += 1
+                for a, b in zip(ref.last_activations, fast.last_activations, strict=True):
+                    np.testing.assert_allclose(b, a, rtol=0, atol=STEP_TOL)
+    assert compared >= 60
+
+
+def test_hqp_steps_alike_on_both_backends_on_a_mission() -> None:
+    """ "hqp" on the paper mission's tasks below the joint limits (10 DOF, the mission's
+    weights, velocity limits as hard bounds or none): zeta to 1e-8 relative (DAQP's
+    regularisation) without the bounds, to the solver's bound tolerance ``BOUND_TOL`` (1e-6)
+    with them (DAQP meets an active hard bound to its own tolerance), on random states
+    around the start and task activations."""
+    from uvms.control.methods.hqp import BOUND_TOL
+
+    mission = mission_from_dict(paper())
+    robot = mission.robot
+    tasks = [TASK_TYPES["joint_limits"].from_robot(robot), *(s.task for s in mission.tasks)]
+    rng = np.random.default_rng(2)
+    for saturate, tol in ((False, 1e-8), (True, BOUND_TOL)):
+        kw: dict[str, Any] = {"weights": mission.weights, "saturate": saturate}
+        ref = Controller(robot, tasks, "hqp", mission.damping, backend="numpy", **kw)
+        fast = Controller(robot, tasks, "hqp", mission.damping, backend="numba", **kw)
+        for _ in range(25):
+            q = np.array(mission.q0, dtype=float)
+            q[:3] += rng.uniform(-1.0, 1.0, 3)
+            q[3:6] += rng.uniform(-0.3, 0.3, 3)
+            q[6:] += rng.uniform(-0.5, 0.5, robot.n_joints)
+            active = list(rng.random(len(tasks)) < 0.8)
+            z_ref = ref.solve(q, None, active)
+            z_fast = fast.solve(q, None, active)
+            scale = 1.0 + float(np.max(np.abs(z_ref)))
+            assert float(np.max(np.abs(z_fast - z_ref))) <= tol * scale
 
 
 @pytest.mark.parametrize("type_name", list(TASK_TYPES))

@@ -17,9 +17,9 @@ Measures, for each priority method (paper, augmented, classical, icat, hqp):
   step activation) and with ``transition_s = TRANSITION_S`` on every task assigned during the
   run.
 
-"hqp" has no compiled twin (NumPy + DAQP, about 10 s a run here): it runs the missions and a
-subsample of the campaign (the first ``--hqp-runs`` draws, default 20). The other methods run
-compiled (numba). Results go to ``docs/data/limits.json``; the markdown tables in
+"hqp" has no compiled mission loop (the compiled loop cannot call DAQP; the NumPy loop takes
+about 5-10 s a run here): it runs the missions and a subsample of the campaign (the first
+``--hqp-runs`` draws, default 20). The other methods run compiled (numba). Results go to ``docs/data/limits.json``; the markdown tables in
 docs/control.md, between the markers, are rendered from that JSON.
 
 Usage::

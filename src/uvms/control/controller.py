@@ -127,7 +127,13 @@ class Controller:
                 if factory is None:
                     raise UnsupportedError("the compiled backend is not available")
                 self._compiled = factory(
-                    robot, self.tasks, method, self.damping, weights, rtol=self.rtol
+                    robot,
+                    self.tasks,
+                    method,
+                    self.damping,
+                    weights,
+                    rtol=self.rtol,
+                    saturate=self.saturate,
                 )
             except UnsupportedError as exc:
                 if choice == "numba":
@@ -365,9 +371,7 @@ class Controller:
             # No flags: the compiled step's default (all active) kernel, no array built.
             act = None if active is None else self._activations(active)
             self._activations_stale = True
-            if self.saturate:
-                incs = self._compiled.contributions(qv, references, act, obj)
-                return saturate_levels(incs, self.robot.velocity_limits)[0]
+            # saturate=True: the compiled step saturates in the same call (made so above)
             return self._compiled.solve(qv, references, act, obj)
         limits = self.robot.velocity_limits
         box = (-limits, limits) if self.saturate else None

@@ -35,7 +35,8 @@ class CompiledStep(Protocol):
         ...
 
 
-#: ``factory(robot, tasks, method, damping, weights, rtol=...) -> CompiledStep``; raises
+#: ``factory(robot, tasks, method, damping, weights, rtol=..., saturate=...) -> CompiledStep``
+#: (``saturate``: its ``solve`` keeps zeta within the robot's velocity limits); raises
 #: :class:`~uvms.errors.UnsupportedError` for what it cannot run.
 StepFactory = Callable[..., Any]
 

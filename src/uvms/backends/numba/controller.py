@@ -1,8 +1,11 @@
 """The compiled controller: :class:`NumbaController`, the fast twin of :class:`uvms.Controller`.
 
 Everything that does not change from step to step is packed once (:func:`.pack.pack_problem`);
-a step is then one call of a compiled kernel. The NumPy :class:`uvms.Controller` stays the
-reference; the parity tests check that both agree to 1e-10 and validate inputs the same way.
+a step is then one call of a compiled kernel. For ``"hqp"`` the kernel builds the hierarchy's
+rows (:mod:`.hqp`) into arrays allocated once, and the QP is DAQP's
+(:func:`uvms.control.methods.hqp.solve_rows`, as the reference). The NumPy
+:class:`uvms.Controller` stays the reference; the parity tests check that both agree to 1e-10
+(for ``"hqp"``: the rows DAQP gets) and validate inputs the same way.
 """
 
 from __future__ import annotations
@@ -18,18 +21,22 @@ from numpy.typing import ArrayLike, NDArray
 from uvms._config import MAX_CONFIGURATION
 from uvms._validation import FloatArray, far_component, refuse_complex
 from uvms.backends.numba import layout as L  # noqa: N812
+from uvms.backends.numba.hqp import hqp_stack_kernel
 from uvms.backends.numba.layout import BAD_CODE, BAD_INPUT, BAD_REFERENCE, OK, SINGULAR
-from uvms.backends.numba.pack import Packed, pack_problem
+from uvms.backends.numba.pack import STACK_ONLY, Packed, pack_problem
 from uvms.backends.numba.step import (
     KERNELS,
     step_batch_kernel,
     step_default_kernel,
     step_kernel,
+    step_saturated_kernel,
 )
 from uvms.control.controller import check_method_and_tasks
 from uvms.control.damping import DEFAULT_RTOL, DampingRule, resolve_damping
+from uvms.control.methods.hqp import DEFAULT_REGULARIZATION, solve_rows, weight_matrix
 from uvms.control.pinv import check_rtol
-from uvms.errors import ControlError, InputError, SingularityError, UvmsError
+from uvms.control.saturation import check_limits
+from uvms.errors import ControlError, InputError, SingularityError, UnsupportedError, UvmsError
 from uvms.model.robot import Q_UNITS, Robot
 from uvms.model.rotations import PITCH_SINGULARITY_TOL
 from uvms.tasks.base import Task
@@ -83,10 +90,16 @@ class NumbaController:
     Args:
         robot: The robot model.
         tasks: Tasks, highest priority first (distinct names).
-        method: A priority method with a compiled twin.
+        method: A priority method: one with a compiled twin, or ``"hqp"`` (the task stack
+            compiled, the QP DAQP's; with ``saturate`` the velocity limits are its hard
+            bounds, as the reference).
         damping: Damping rule (or its name) of the robust pseudo-inverse; default bell.
         weights: (dof, dof) SPD weight matrix W, or ``None`` for the identity.
         rtol: Rank tolerance of the exact projectors.
+        saturate: If true, :meth:`step` (and :meth:`solve`, the call) keep zeta within the
+            robot's velocity limits (``robot.velocity_limits``) by the priority-keeping
+            saturation of the per-level increments, in the same compiled call (the twin of
+            ``Controller(..., saturate=True)``); :meth:`contributions` stays unsaturated.
 
     Raises:
         ControlError: Unknown method, duplicate task names, bad weights.
@@ -105,16 +118,27 @@ class NumbaController:
         weights: ArrayLike | None = None,
         *,
         rtol: float = DEFAULT_RTOL,
+        saturate: bool = False,
     ) -> None:
         check_method_and_tasks(method, tasks)
         self.robot = robot
+        #: Whether :meth:`step` saturates zeta into the robot's velocity limits.
+        self.saturate = bool(saturate)
         self.tasks = tuple(tasks)
         self.method = method
         self.damping = resolve_damping(damping)
         self.rtol = check_rtol(rtol)
         self.weights = None if weights is None else np.array(weights, dtype=float)
+        self._hqp = method in STACK_ONLY
         self.packed: Packed = pack_problem(
-            robot, self.tasks, method, self.damping, weights, self.rtol, KERNELS
+            robot,
+            self.tasks,
+            method,
+            self.damping,
+            weights,
+            self.rtol,
+            KERNELS,
+            stack_only=self._hqp,
         )
         p = self.packed
         self._fp = p.fp
@@ -126,6 +150,20 @@ class NumbaController:
         self._iwork = np.empty(p.iwork_size, dtype=np.int64)
         self._zero_rate = np.zeros(p.m_total)
         self._ones = np.ones(p.m_total)
+        lower, upper = check_limits(robot.velocity_limits)
+        self._sat_lower = np.ascontiguousarray(lower)
+        self._sat_upper = np.ascontiguousarray(upper)
+        self._scales = np.empty(max(p.n_tasks, 1))
+        if self._hqp:
+            dof, mt = p.dof, p.m_total
+            self._H = weight_matrix(self.weights, dof)
+            self._A = np.empty((max(mt, 1), dof))
+            self._bl = np.empty(dof + mt)
+            self._bu = np.empty(dof + mt)
+            self._breaks = np.empty(p.n_tasks + 1, dtype=np.intc)
+            self._counts = np.zeros(2, dtype=np.int64)
+            self._sense = np.zeros(dof + mt, dtype=np.intc)
+            self._box = (self._sat_lower, self._sat_upper)
         #: Rows of each task in the flat reference arrays, by task name.
         self.slices: dict[str, slice] = dict(p.slices)
 
@@ -221,7 +259,8 @@ class NumbaController:
         active: ArrayLike | None = None,
         object_in_world: ArrayLike | None = None,
     ) -> FloatArray:
-        """System velocity ``zeta`` (dof,) = ``[u, v, w, p, q, r, dtheta]`` (m/s, rad/s).
+        """System velocity ``zeta`` (dof,) = ``[u, v, w, p, q, r, dtheta]`` (m/s, rad/s),
+        saturated into the velocity limits if the controller was made with ``saturate=True``.
 
         Args:
             q: (dof,) configuration, m and rad.
@@ -242,8 +281,15 @@ class NumbaController:
             or not qv.flags.c_contiguous
         ):
             qv = self._vec(q, self._dof, "q")
+        if self._hqp:
+            return self._hqp_step(
+                qv, sigma_d, sigma_dot_d, active, object_in_world, box=self.saturate
+            )
         zeta = np.empty(self._dof)
-        if sigma_d is None and sigma_dot_d is None and active is None and object_in_world is None:
+        defaults = (
+            sigma_d is None and sigma_dot_d is None and active is None and object_in_world is None
+        )
+        if defaults and not self.saturate:
             status = step_default_kernel(qv, self._fp, self._ip, zeta, self._work, self._iwork)
         else:
             sd = self.packed.targets if sigma_d is None else self._vec(sigma_d, self._m, "sigma_d")
@@ -254,11 +300,84 @@ class NumbaController:
             )
             act = self._ones if active is None else self.row_activations(active)
             obj = _ORIGIN if object_in_world is None else self._vec(object_in_world, 3, "object")
-            status = step_kernel(
-                qv, sd, sr, act, obj, self._fp, self._ip, zeta, self._work, self._iwork
-            )
+            if self.saturate:
+                status = step_saturated_kernel(
+                    qv,
+                    sd,
+                    sr,
+                    act,
+                    obj,
+                    self._fp,
+                    self._ip,
+                    self._sat_lower,
+                    self._sat_upper,
+                    zeta,
+                    self._scales,
+                    self._work,
+                    self._iwork,
+                )
+            else:
+                status = step_kernel(
+                    qv, sd, sr, act, obj, self._fp, self._ip, zeta, self._work, self._iwork
+                )
         if status:
             raise_for_status(int(status), np.asarray(qv))
+        return zeta
+
+    def _hqp_step(
+        self,
+        q: FloatArray,
+        sigma_d: ArrayLike | None,
+        sigma_dot_d: ArrayLike | None,
+        active: ArrayLike | None,
+        object_in_world: ArrayLike | None,
+        *,
+        box: bool,
+    ) -> FloatArray:
+        """``"hqp"``: the compiled rows, then DAQP (``box``: the velocity limits as hard
+        bounds)."""
+        sd = self.packed.targets if sigma_d is None else self._vec(sigma_d, self._m, "sigma_d")
+        sr = (
+            self._zero_rate
+            if sigma_dot_d is None
+            else self._vec(sigma_dot_d, self._m, "sigma_dot_d")
+        )
+        act = self._ones if active is None else self.row_activations(active)
+        obj = _ORIGIN if object_in_world is None else self._vec(object_in_world, 3, "object")
+        status = hqp_stack_kernel(
+            q,
+            sd,
+            sr,
+            self._zero_rate,
+            act,
+            obj,
+            self._fp,
+            self._ip,
+            self._work,
+            self._sat_lower,
+            self._sat_upper,
+            box,
+            self._A,
+            self._bl,
+            self._bu,
+            self._breaks,
+            self._counts,
+        )
+        if status:
+            raise_for_status(int(status), np.asarray(q))
+        rows, nb = int(self._counts[0]), int(self._counts[1])
+        total = (self._dof if box else 0) + rows
+        zeta, _, _, _ = solve_rows(
+            self._H,
+            self._A[:rows],
+            self._bl[:total],
+            self._bu[:total],
+            self._breaks[:nb],
+            self._box if box else None,
+            DEFAULT_REGULARIZATION,
+            sense=self._sense[:total],
+            where=f" ({nb - 1} levels, {rows} rows, n = {self._dof})",
+        )
         return zeta
 
     def solve(
@@ -283,9 +402,18 @@ class NumbaController:
         object_in_world: ArrayLike | None = None,
     ) -> list[FloatArray]:
         """Each task's increment of zeta (system units), highest priority first (zeros for a
-        task out of the stack): :meth:`uvms.Controller.contributions` on the compiled step."""
-        self.solve(q, references, active, object_in_world)
+        task out of the stack): :meth:`uvms.Controller.contributions` on the compiled step
+        (unsaturated, whatever ``saturate``)."""
         p = self.packed
+        if self._hqp:  # the QP's solution is one increment, on the first task (as the reference)
+            if references:
+                sigma_d, rate = self.pack_references(references)
+            else:
+                sigma_d, rate = None, None
+            qv = self._vec(q, self._dof, "q")
+            zeta = self._hqp_step(qv, sigma_d, rate, active, object_in_world, box=False)
+            return [zeta] + [np.zeros(p.dof) for _ in range(p.n_tasks - 1)]
+        self.solve(q, references, active, object_in_world)
         lay = self._ip
         o = int(lay[L.WS + L.W_INCS])
         incs = self._work[o : o + p.n_tasks * p.dof].reshape(p.n_tasks, p.dof)
@@ -333,7 +461,19 @@ class NumbaController:
 
         Raises:
             SingularityError, InputError: For the first state that is singular or not finite.
+            UnsupportedError: On a controller made with ``saturate=True`` (the batch kernel
+                does not saturate) or for ``"hqp"`` (DAQP is called from Python).
         """
+        if self.saturate:
+            raise UnsupportedError(
+                "step_batch: the batch kernel does not saturate; use a controller made with "
+                "saturate=False, or step() per state"
+            )
+        if self._hqp:
+            raise UnsupportedError(
+                "step_batch: 'hqp' calls DAQP from Python, one state at a time: use step() "
+                "per state"
+            )
         refuse_complex(Q, "Q")
         try:
             Qa = np.ascontiguousarray(Q, dtype=np.float64)

@@ -38,7 +38,13 @@ from uvms.tasks.base import Task
 from uvms.tasks.compiled import KernelRows, LinearRows, RotationRows, RowGroup, Source
 from uvms.tasks.joint_configuration import JointConfiguration
 
-__all__ = ["Packed", "damping_code", "pack_problem"]
+__all__ = ["NO_METHOD", "STACK_ONLY", "Packed", "damping_code", "pack_problem"]
+
+#: Methods whose solve is not compiled, packed for their task-stack kernel only
+#: (``pack_problem(..., stack_only=True)``): "hqp" (its QP is DAQP's C code).
+STACK_ONLY: tuple[str, ...] = ("hqp",)
+#: The method code of a stack-only packing: no compiled priority solve.
+NO_METHOD = -1
 
 IntArray = NDArray[np.int64]
 
@@ -165,6 +171,8 @@ def pack_problem(
     rtol: float,
     kernels: Sequence[Callable[..., Any]],
     eta: float = DEFAULT_ETA,
+    *,
+    stack_only: bool = False,
 ) -> Packed:
     """Pack a control problem (:mod:`.layout`).
 
@@ -177,16 +185,30 @@ def pack_problem(
         rtol: Rank tolerance of the exact projectors.
         kernels: The compiled dispatch's kernels, in id order.
         eta: iCAT's ``(I - Q)`` regularisation weight (:mod:`uvms.control.methods.icat`).
+        stack_only: Also accept a method of :data:`STACK_ONLY` (``"hqp"``), whose solve is not
+            compiled: the packed problem then serves its task-stack kernel
+            (:mod:`.hqp`) only; its method code is :data:`NO_METHOD` (a priority solve of it
+            is :data:`.layout.BAD_CODE`, never silent) and the damping rule is not used.
 
     Raises:
         UnsupportedError: A task, kernel, damping rule or method the backend cannot run.
         InputError: A joint-configuration task whose size differs from the robot's joints.
     """
-    if method not in METHOD_CODES:
+    stack = stack_only and method in STACK_ONLY
+    if method not in METHOD_CODES and not stack:
+        if method in STACK_ONLY:
+            raise UnsupportedError(
+                f"method {method!r}: its QP is DAQP, called from Python: the compiled "
+                "controller runs it (Controller(backend='numba'), NumbaController), the "
+                "compiled mission loop cannot"
+            )
         raise UnsupportedError(f"method {method!r}: the compiled backend has no twin of it")
     n = robot.n_joints
     dof = robot.dof
-    if method == "icat":
+    code = NO_METHOD if stack else METHOD_CODES[method]
+    if stack:
+        dcode, dparams = damping_code(BellDamping())  # not used: the solve is DAQP's
+    elif method == "icat":
         dcode, dparams = icat_damping_code(damping)  # ControlError for a uniform rule
     else:
         dcode, dparams = damping_code(damping)
@@ -349,7 +371,7 @@ def pack_problem(
     wsizes[L.W_ROT] = 18
     wsizes[L.W_INCS] = nt * dof
     wsizes[L.W_A] = wsizes[L.W_ACTROW] = mt
-    wsizes[L.W_PRIO] = int(priority_work_size(METHOD_CODES[method], mt, dof))
+    wsizes[L.W_PRIO] = 0 if stack else int(priority_work_size(code, mt, dof))
     iwsizes = [0] * len(L.IW_NAMES)
     iwsizes[L.IW_OFFS] = nt + 1
     iwsizes[L.IW_SUPP] = 2 * nt
@@ -361,7 +383,7 @@ def pack_problem(
     header[L.H_N] = n
     header[L.H_NT] = nt
     header[L.H_MT] = mt
-    header[L.H_METHOD] = METHOD_CODES[method]
+    header[L.H_METHOD] = code
     header[L.H_DAMP] = dcode
     header[L.H_DIAG] = diag_w
     header[L.H_NGRP] = len(grp_kind)

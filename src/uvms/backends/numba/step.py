@@ -8,7 +8,9 @@ by :func:`.pack.pack_problem`. Kernels:
   sigma_dot_d + b)``, ``b`` a per-row bias: the integral term ``ki I`` of the mission loop)
   and the priority method, into ``zeta``;
 - :func:`step_kernel` (both), :func:`step_default_kernel` (targets, zero rates, all active)
-  and :func:`step_batch_kernel` (many states in parallel).
+  and :func:`step_batch_kernel` (many states in parallel);
+- :func:`step_saturated_kernel`: :func:`step_kernel` and the priority-keeping velocity
+  saturation of its per-level increments (:func:`.saturation.saturate_levels`), one call.
 """
 
 from __future__ import annotations
@@ -92,6 +94,7 @@ from uvms.backends.numba.layout import (
 )
 from uvms.backends.numba.priority import priority_solve
 from uvms.backends.numba.rotations import wrap_angle
+from uvms.backends.numba.saturation import saturate_levels
 from uvms.backends.numba.tasks import build_kernel_dispatch, make_evaluate_groups, task_error
 from uvms.backends.numba.views import fview, fview2, fview3, iview
 from uvms.control.activation import SWITCH_OFF_FRACTION, SWITCH_ON_FRACTION
@@ -104,6 +107,7 @@ __all__ = [
     "step_batch_kernel",
     "step_default_kernel",
     "step_kernel",
+    "step_saturated_kernel",
 ]
 
 
@@ -348,6 +352,27 @@ def step_kernel(q, sigma_d, sigma_dot_d, act, obj, fp, ip, zeta, w, iw):  # type
         return BAD_CODE
     zero = fview(fp, ip[FS + F_ZERO], ip[H_MT])
     return solve(sigma_d, sigma_dot_d, zero, act, singular, fp, ip, w, iw, zeta)
+
+
+@jit
+def step_saturated_kernel(  # type: ignore[no-untyped-def]
+    q, sigma_d, sigma_dot_d, act, obj, fp, ip, lower, upper, zeta, scales, w, iw
+):
+    """:func:`step_kernel`, then its per-level increments saturated into ``lower <= zeta <=
+    upper`` (m/s, rad/s; a box that contains 0, checked by the caller) keeping the priorities.
+
+    The twin of ``saturate_levels(Controller.contributions(...), limits)``: a task out of the
+    stack has a zero increment there, which leaves the running total and the scale unchanged,
+    so the levels of the stack alone give the same floats. Writes ``zeta`` (6+n,) and
+    ``scales[:n_levels]`` (``scales`` has one entry per task); returns a status code.
+    """
+    status = step_kernel(q, sigma_d, sigma_dot_d, act, obj, fp, ip, zeta, w, iw)
+    if status != OK:
+        return status
+    nlev = iw[ip[IWS + IW_NLEV]]
+    incs = _wseg2(w, ip, W_INCS, ip[H_NT], 6 + ip[H_N])
+    saturate_levels(incs, nlev, lower, upper, zeta, scales)
+    return OK
 
 
 @jit

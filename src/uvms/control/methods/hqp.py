@@ -20,7 +20,11 @@ constraints whose slack is penalised by ``1 / rho_soft`` against ``zeta^T W zeta
 level is a damped least squares with damping ``sqrt(rho_soft)``, so results carry an error of
 order ``rho_soft`` (relative) against the exact hierarchy; ``regularization`` sets it.
 
-There is no compiled twin: this calls DAQP's C code.
+The rows are DAQP's own form: :func:`solve_rows` takes them stacked (the hard bounds first,
+then each level's rows, with break points) and runs DAQP with the retry. :func:`hqp_solve`
+builds them from :class:`HqpLevel` objects; the compiled backend builds them in one kernel
+(:mod:`uvms.backends.numba.hqp`) and calls :func:`solve_rows` with them: the QP is DAQP's C
+code on both backends.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ from dataclasses import dataclass, field
 
 import daqp
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from uvms._validation import FloatArray, as_vector, frozen
 from uvms.control.pinv import Metric, check_jacobian, make_metric
@@ -43,6 +47,8 @@ __all__ = [
     "HqpSolution",
     "hqp_solve",
     "hqp_solve_info",
+    "solve_rows",
+    "weight_matrix",
 ]
 
 #: Default ``rho_soft`` of DAQP: the slack-versus-``||zeta||_W^2`` weight of every level.
@@ -238,6 +244,16 @@ def _check_regularization(value: float) -> float:
     return rho
 
 
+def weight_matrix(weights: ArrayLike | Metric | None, n: int) -> FloatArray:
+    """The (n, n) cost matrix ``W`` DAQP gets (the identity for ``None``), as
+    :func:`hqp_solve` forms it.
+
+    Raises:
+        ControlError: Bad weights (as :func:`uvms.control.pinv.make_metric`).
+    """
+    return _weights(weights, n)[0]
+
+
 def _weights(weights: ArrayLike | Metric | None, n: int) -> tuple[FloatArray, Metric]:
     metric = weights if isinstance(weights, Metric) else make_metric(weights, n)
     if metric.n != n:
@@ -252,17 +268,14 @@ def _run_daqp(
     A: FloatArray,
     bu: FloatArray,
     bl: FloatArray,
-    ms: int,
-    breaks: list[int],
+    sense: NDArray[np.intc],
+    bp: NDArray[np.intc],
     rho: float,
     iter_limit: int,
 ) -> tuple[FloatArray, int, int]:
-    n = H.shape[0]
-    sense = np.zeros(bu.shape[0], dtype=np.intc)
-    bp = np.array(breaks, dtype=np.intc) if len(breaks) > 1 else np.zeros(0, dtype=np.intc)
     x, _fval, exitflag, info = daqp.solve(
         H,
-        np.zeros(n),
+        np.zeros(H.shape[0]),
         A,
         bu,
         bl,
@@ -272,6 +285,72 @@ def _run_daqp(
         iter_limit=iter_limit,
     )
     return np.asarray(x, dtype=np.float64), int(exitflag), int(info["iterations"])
+
+
+_NO_BREAKS = np.zeros(0, dtype=np.intc)
+
+
+def solve_rows(
+    H: FloatArray,
+    A: FloatArray,
+    bl: FloatArray,
+    bu: FloatArray,
+    breaks: NDArray[np.intc],
+    box: tuple[FloatArray, FloatArray] | None,
+    regularization: float = DEFAULT_REGULARIZATION,
+    iter_limit: int = 10_000,
+    *,
+    sense: NDArray[np.intc] | None = None,
+    where: str = "",
+) -> tuple[FloatArray, int, int, float]:
+    """Solve the hierarchy in DAQP's stacked form, with the retry of :func:`hqp_solve`.
+
+    No argument checks (the callers built the rows).
+
+    Args:
+        H: (n, n) SPD cost matrix ``W`` (:func:`weight_matrix`).
+        A: (m, n) C-contiguous general rows, the levels' rows stacked in priority order (rows
+            of weighted norm squared at most :data:`ZERO_ROW_TOL` left out).
+        bl, bu: (ms + m,) lower and upper bounds, the ``ms`` simple bounds of ``zeta`` (the
+            hard box, ``ms = n``; ``ms = 0`` without one) first, then the rows' bounds, each
+            within ``+-DAQP_INF``.
+        breaks: int32 ``[ms, end of level 1, ...]`` (each a row count of ``bl``, levels
+            without rows left out).
+        box: The hard bounds ``(lower (n,), upper (n,))`` or ``None`` (then ``ms = 0``).
+        regularization: DAQP's ``rho_soft`` of the first try.
+        iter_limit: DAQP's iteration limit.
+        sense: int32 (ms + m,) zeros (DAQP's constraint types; a reused array saves an
+            allocation), or ``None``.
+        where: Text added to the failure message (the problem's size).
+
+    Returns:
+        ``(zeta (n,), exitflag, iterations, regularization)``: inside ``box`` exactly.
+
+    Raises:
+        ControlError: DAQP fails twice (:func:`hqp_solve`).
+    """
+    n = H.shape[0]
+    total = bu.shape[0]
+    if total == 0:  # nothing at all: the least-norm velocity
+        return np.zeros(n), 1, 0, regularization
+    if sense is None:
+        sense = np.zeros(total, dtype=np.intc)
+    bp = breaks if breaks.shape[0] > 1 else _NO_BREAKS
+    rho = regularization
+    attempts: list[str] = []
+    for attempt in range(2):  # the second with RETRY_FACTOR times the regularisation
+        zeta, exitflag, iterations = _run_daqp(H, A, bu, bl, sense, bp, rho, iter_limit)
+        problem = _failure(zeta, exitflag, box)
+        if problem is None:
+            break
+        attempts.append(f"{problem} at regularization {rho:.3g}")
+        if attempt == 0:
+            rho = rho * RETRY_FACTOR
+    else:
+        raise ControlError("hqp: DAQP failed: " + "; then ".join(attempts) + where)
+    if box is not None:
+        zeta = np.minimum(np.maximum(zeta, box[0]), box[1])  # remove the solver's tolerance
+    return zeta, exitflag, iterations, rho
 
 
 def hqp_solve_info(
@@ -315,27 +394,17 @@ def hqp_solve_info(
         bl = np.concatenate([np.maximum(box[0], -DAQP_INF), bl])
         bu = np.concatenate([np.minimum(box[1], DAQP_INF), bu])
 
-    if bu.shape[0] == 0:  # nothing at all: the least-norm velocity
-        zeta = np.zeros(n)
-        exitflag, iterations = 1, 0
-    else:
-        attempts: list[str] = []
-        for attempt in range(2):  # the second with RETRY_FACTOR times the regularisation
-            zeta, exitflag, iterations = _run_daqp(H, A, bu, bl, ms, breaks, rho, iter_limit)
-            problem = _failure(zeta, exitflag, box)
-            if problem is None:
-                break
-            attempts.append(f"{problem} at regularization {rho:.3g}")
-            if attempt == 0:
-                rho = rho * RETRY_FACTOR
-        else:
-            raise ControlError(
-                "hqp: DAQP failed: "
-                + "; then ".join(attempts)
-                + f" ({len(levs)} levels, {A.shape[0]} rows, n = {n})"
-            )
-    if box is not None:
-        zeta = np.minimum(np.maximum(zeta, box[0]), box[1])  # remove the solver's tolerance
+    zeta, exitflag, iterations, rho = solve_rows(
+        H,
+        A,
+        bl,
+        bu,
+        np.array(breaks, dtype=np.intc),
+        box,
+        rho,
+        iter_limit,
+        where=f" ({len(levs)} levels, {A.shape[0]} rows, n = {n})",
+    )
     y = J_all @ zeta
     viol_all = np.maximum(0.0, np.maximum(lo_all - y, y - up_all))
     scaled = np.where(keep_all, viol_all / np.where(keep_all, norm_all, 1.0), 0.0) ** 2

@@ -30,7 +30,8 @@ AUGMENTED = 1
 CLASSICAL = 2
 ICAT = 3
 
-#: Method codes by name (:data:`uvms.control.METHODS`; "hqp" has no compiled twin).
+#: Method codes by name (:data:`uvms.control.METHODS`; "hqp" has no compiled solve: its QP is
+#: DAQP's, its task stack :mod:`uvms.backends.numba.hqp`).
 METHOD_CODES: dict[str, int] = {
     "paper": PAPER,
     "augmented": AUGMENTED,
