@@ -26,6 +26,9 @@ rendered from that JSON.
 Usage::
 
     nice -n 10 python tools/limits/measure.py --runs 500 --seed 0   # measure, write JSON + doc
+    nice -n 19 python tools/limits/measure.py --hqp-update 500 --jobs 2
+        # re-measure only "hqp" on the first 500 draws of the JSON's campaign (same seed, same
+        # draws), in 2 processes, and merge it into the JSON + doc
     python tools/limits/measure.py --render                         # JSON -> doc only
     python tools/limits/measure.py --check                          # doc == render(JSON)?
 """
@@ -230,6 +233,39 @@ def measure(runs: int, hqp_runs: int, seed: int) -> dict[str, Any]:
     }
 
 
+def _hqp_record(data: dict[str, Any]) -> dict[str, Any]:
+    return run_record(data, "hqp")
+
+
+def update_hqp(data: dict[str, Any], hqp_runs: int, jobs: int) -> dict[str, Any]:
+    """``data`` with its campaign's "hqp" row re-measured on the first ``hqp_runs`` draws.
+
+    The draws are those of :func:`measure` (the JSON's seed and run count, drawn in the same
+    order), so the other methods' rows stay comparable; ``jobs`` worker processes.
+    """
+    from multiprocessing import get_context
+
+    camp = data["campaign"]
+    if not 1 <= hqp_runs <= camp["runs"]:
+        raise SystemExit(f"--hqp-update: expected 1..{camp['runs']} draws, got {hqp_runs}")
+    rng = np.random.default_rng(camp["seed"])
+    base = mission_data("paper-grasp-limits")
+    variants = [random_variant(base, rng) for _ in range(camp["runs"])][:hqp_runs]
+    start = time.perf_counter()
+    with get_context("fork").Pool(jobs) as pool:
+        records = pool.map(_hqp_record, variants, chunksize=4)
+    out = copy.deepcopy(data)
+    out["campaign"]["hqp_runs"] = hqp_runs
+    out["campaign"]["methods"]["hqp"] = aggregate(records)
+    out["hqp_update"] = {
+        "command": f"nice -n 19 python tools/limits/measure.py --hqp-update {hqp_runs} "
+        f"--jobs {jobs}",
+        "date": datetime.date.today().isoformat(),
+        "wall_time_s": round(time.perf_counter() - start, 1),
+    }
+    return out
+
+
 # -- rendering ---------------------------------------------------------------------------------
 
 
@@ -265,6 +301,12 @@ def render(data: dict[str, Any]) -> str:
         f"Measured on {data['date']} (uvms {data['uvms']}, {data['wall_time_s']:.0f} s) by "
         f"`{data['command']}`; the numbers are in `docs/data/limits.json`."
     )
+    if "hqp_update" in data:
+        up = data["hqp_update"]
+        lines[-1] += (
+            f' The campaign\'s "hqp" row was re-measured on {up["date"]} '
+            f"({up['wall_time_s']:.0f} s) by `{up['command']}`, on the same draws."
+        )
     lines += [
         "",
         "**Bundled missions.** Per limit: runs violating it (a margin below 0) and the "
@@ -283,11 +325,16 @@ def render(data: dict[str, Any]) -> str:
                 f"{_num(agg['interference_max'])} |"
             )
     camp = data["campaign"]
+    hqp_part = (
+        f'; "hqp" on the first {camp["hqp_runs"]} draws only'
+        if camp["hqp_runs"] < camp["runs"]
+        else ""
+    )
     lines += [
         "",
         f"**Randomised campaign** ({camp['runs']} draws around `paper-grasp-limits`, seed "
         f"{camp['seed']}: random start position, yaw and joints, random object, the seabed "
-        f'0.3 m below it; "hqp" on the first {camp["hqp_runs"]} draws only). Runs violating '
+        f"0.3 m below it{hqp_part}). Runs violating "
         f"each limit (the smallest margin over all runs), runs whose higher tasks' error "
         f"grew by more than "
         f"{data['growth_tol']:g} because of the lowest task (largest growth), runs that "
@@ -340,6 +387,10 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--hqp-runs", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--render", action="store_true", help="JSON -> doc, no measuring")
+    parser.add_argument(
+        "--hqp-update", type=int, metavar="N", help='re-measure only "hqp" on the first N draws'
+    )
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes of --hqp-update")
     parser.add_argument("--check", action="store_true", help="doc == render(JSON)?")
     args = parser.parse_args(argv)
     if args.check:
@@ -349,7 +400,10 @@ def main(argv: list[str]) -> int:
             sys.stderr.write(f"{DOC} is out of date: run tools/limits/measure.py --render\n")
             return 1
         return 0
-    if not args.render:
+    if args.hqp_update is not None:
+        data = update_hqp(json.loads(DATA.read_text()), args.hqp_update, max(1, args.jobs))
+        DATA.write_text(json.dumps(data, indent=1) + "\n")
+    elif not args.render:
         data = measure(args.runs, args.hqp_runs, args.seed)
         DATA.parent.mkdir(parents=True, exist_ok=True)
         DATA.write_text(json.dumps(data, indent=1) + "\n")
