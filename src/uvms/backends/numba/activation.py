@@ -17,6 +17,7 @@ from uvms.backends.numba._jit import jit
 from uvms.control.activation import SWITCH_OFF_FRACTION, SWITCH_ON_FRACTION
 
 __all__ = [
+    "buffer_activation",
     "inequality_activation",
     "inequality_reference",
     "margin",
@@ -37,6 +38,16 @@ def raised_cosine(x):  # type: ignore[no-untyped-def]
     return r * r
 
 
+@jit(inline="always")
+def buffer_activation(s, lower, upper, buffer):  # type: ignore[no-untyped-def]
+    """A row's activation inside its buffer: the raised cosine towards the nearer bound,
+    ``max(rc((s - (upper - b)) / b), rc(((lower + b) - s) / b))``
+    (:func:`uvms.control.activation.inequality_activation`)."""
+    a_up = raised_cosine((s - (upper - buffer)) / buffer)
+    a_lo = raised_cosine(((lower + buffer) - s) / buffer)
+    return max(a_up, a_lo)
+
+
 @jit
 def margin(sigma, lower, upper, out):  # type: ignore[no-untyped-def]
     """``out = min(sigma - lower, upper - sigma)`` per row."""
@@ -48,10 +59,7 @@ def margin(sigma, lower, upper, out):  # type: ignore[no-untyped-def]
 def inequality_activation(sigma, lower, upper, buffer, out):  # type: ignore[no-untyped-def]
     """``out = max(r((sigma - (upper - b)) / b), r(((lower + b) - sigma) / b))`` per row."""
     for i in range(sigma.shape[0]):
-        b = buffer[i]
-        a_up = raised_cosine((sigma[i] - (upper[i] - b)) / b)
-        a_lo = raised_cosine(((lower[i] + b) - sigma[i]) / b)
-        out[i] = max(a_up, a_lo)
+        out[i] = buffer_activation(sigma[i], lower[i], upper[i], buffer[i])
 
 
 @jit

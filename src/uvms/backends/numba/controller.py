@@ -293,14 +293,7 @@ class NumbaController:
         if defaults and not self.saturate:
             status = step_default_kernel(qv, self._fp, self._ip, zeta, self._work, self._iwork)
         else:
-            sd = self.packed.targets if sigma_d is None else self._vec(sigma_d, self._m, "sigma_d")
-            sr = (
-                self._zero_rate
-                if sigma_dot_d is None
-                else self._vec(sigma_dot_d, self._m, "sigma_dot_d")
-            )
-            act = self._ones if active is None else self.row_activations(active)
-            obj = _ORIGIN if object_in_world is None else self._vec(object_in_world, 3, "object")
+            sd, sr, act, obj = self._inputs(sigma_d, sigma_dot_d, active, object_in_world)
             if self.saturate:
                 status = step_saturated_kernel(
                     qv,
@@ -325,6 +318,25 @@ class NumbaController:
             raise_for_status(int(status), np.asarray(qv))
         return zeta
 
+    def _inputs(
+        self,
+        sigma_d: ArrayLike | None,
+        sigma_dot_d: ArrayLike | None,
+        active: ArrayLike | None,
+        object_in_world: ArrayLike | None,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The kernels' ``(sigma_d, sigma_dot_d, row activations, object)``, checked, with
+        the defaults of :meth:`step` for those not given."""
+        sd = self.packed.targets if sigma_d is None else self._vec(sigma_d, self._m, "sigma_d")
+        sr = (
+            self._zero_rate
+            if sigma_dot_d is None
+            else self._vec(sigma_dot_d, self._m, "sigma_dot_d")
+        )
+        act = self._ones if active is None else self.row_activations(active)
+        obj = _ORIGIN if object_in_world is None else self._vec(object_in_world, 3, "object")
+        return sd, sr, act, obj
+
     def _hqp_step(
         self,
         q: FloatArray,
@@ -337,14 +349,7 @@ class NumbaController:
     ) -> FloatArray:
         """``"hqp"``: the compiled rows, then DAQP (``box``: the velocity limits as hard
         bounds)."""
-        sd = self.packed.targets if sigma_d is None else self._vec(sigma_d, self._m, "sigma_d")
-        sr = (
-            self._zero_rate
-            if sigma_dot_d is None
-            else self._vec(sigma_dot_d, self._m, "sigma_dot_d")
-        )
-        act = self._ones if active is None else self.row_activations(active)
-        obj = _ORIGIN if object_in_world is None else self._vec(object_in_world, 3, "object")
+        sd, sr, act, obj = self._inputs(sigma_d, sigma_dot_d, active, object_in_world)
         status = hqp_stack_kernel(
             q,
             sd,

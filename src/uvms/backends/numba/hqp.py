@@ -17,14 +17,9 @@ norms, the dropped zero rows, the break points) is one compiled call here,
 
 from __future__ import annotations
 
-import math
-
-from uvms._config import MAX_CONFIGURATION
 from uvms.backends.numba._jit import jit
+from uvms.backends.numba.activation import buffer_activation
 from uvms.backends.numba.layout import (
-    BAD_CODE,
-    BAD_INPUT,
-    BAD_REFERENCE,
     F_BUFFER,
     F_CINV,
     F_K1,
@@ -50,19 +45,12 @@ from uvms.backends.numba.layout import (
     W_SIGMA,
     WS,
 )
-from uvms.backends.numba.step import evaluate
+from uvms.backends.numba.step import checked_evaluate
 from uvms.backends.numba.tasks import task_error
 from uvms.backends.numba.views import fview, fview2
 from uvms.control.methods.hqp import DAQP_INF, ZERO_ROW_TOL
 
 __all__ = ["hqp_stack_kernel"]
-
-
-@jit(inline="always")
-def _raised_cosine(x):  # type: ignore[no-untyped-def]
-    c = min(max(x, 0.0), 1.0)
-    r = math.sin(0.5 * math.pi * c)
-    return r * r
 
 
 @jit
@@ -107,15 +95,9 @@ def hqp_stack_kernel(  # type: ignore[no-untyped-def]
         (a reference not finite), :data:`SINGULAR` (an active task needs ``T(Theta)`` at its
         singularity) or :data:`BAD_CODE`. Each row's activation goes to ``w``'s ``actrow``.
     """
-    for j in range(q.shape[0]):
-        if not abs(q[j]) <= MAX_CONFIGURATION:  # also NaN (Robot.check_q)
-            return BAD_INPUT
-    for j in range(sigma_d.shape[0]):
-        if not (math.isfinite(sigma_d[j]) and math.isfinite(sigma_dot_d[j])):
-            return BAD_REFERENCE
-    singular, ok = evaluate(q, obj, fp, ip, w)
-    if not ok:
-        return BAD_CODE
+    status, singular = checked_evaluate(q, sigma_d, sigma_dot_d, obj, fp, ip, w)
+    if status != OK:
+        return status
     n = ip[H_N]
     dof = 6 + n
     nt = ip[H_NT]
@@ -164,9 +146,7 @@ def hqp_stack_kernel(  # type: ignore[no-untyped-def]
                 s, bf = sigma[r], buffer[r]
                 lo_r = k2 * (lower[r] - s)
                 hi_r = k2 * (upper[r] - s)
-                a_up = _raised_cosine((s - (upper[r] - bf)) / bf)
-                a_lo = _raised_cosine(((lower[r] + bf) - s) / bf)
-                actrow[r] = act[r] * max(a_up, a_lo)
+                actrow[r] = act[r] * buffer_activation(s, lower[r], upper[r], bf)
             else:
                 lo_r = act[r] * (k2 * err[r] + k1 * sigma_dot_d[r] + bias[r])
                 hi_r = lo_r

@@ -24,6 +24,7 @@ from numba import prange
 
 from uvms._config import MAX_CONFIGURATION
 from uvms.backends.numba._jit import jit
+from uvms.backends.numba.activation import buffer_activation
 from uvms.backends.numba.kinematics import chain_kinematics
 from uvms.backends.numba.layout import (
     BAD_CODE,
@@ -180,13 +181,6 @@ def evaluate(q, obj, fp, ip, w):  # type: ignore[no-untyped-def]
     return singular, ok
 
 
-@jit(inline="always")
-def _raised_cosine(x):  # type: ignore[no-untyped-def]
-    c = min(max(x, 0.0), 1.0)
-    r = math.sin(0.5 * math.pi * c)
-    return r * r
-
-
 @jit
 def solve(sigma_d, sigma_dot_d, bias, act, singular, fp, ip, w, iw, zeta):  # type: ignore[no-untyped-def]
     """The stack of the active rows and its priority solve (after :func:`evaluate`).
@@ -265,9 +259,7 @@ def solve(sigma_d, sigma_dot_d, bias, act, singular, fp, ip, w, iw, zeta):  # ty
                     e = wrap_angle(e)
                 err[r] = k2 * e  # the row's velocity
                 if graded:
-                    a_up = _raised_cosine((s - (hi - bf)) / bf)
-                    a_lo = _raised_cosine(((lo + bf) - s) / bf)
-                    actrow[r] = act[r] * max(a_up, a_lo)
+                    actrow[r] = act[r] * buffer_activation(s, lo, hi, bf)
                 else:
                     m = min(s - lo, hi - s)
                     if m <= SWITCH_ON_FRACTION * bf:
@@ -339,17 +331,31 @@ def solve(sigma_d, sigma_dot_d, bias, act, singular, fp, ip, w, iw, zeta):  # ty
 
 
 @jit
-def step_kernel(q, sigma_d, sigma_dot_d, act, obj, fp, ip, zeta, w, iw):  # type: ignore[no-untyped-def]
-    """One control step into ``zeta`` (6+n,); returns a status code (:mod:`.layout`)."""
+def checked_evaluate(q, sigma_d, sigma_dot_d, obj, fp, ip, w):  # type: ignore[no-untyped-def]
+    """A step's input checks, then :func:`evaluate`.
+
+    Returns:
+        ``(status, singular)``: :data:`OK`, :data:`BAD_INPUT` (``q`` not finite or beyond
+        ``MAX_CONFIGURATION``), :data:`BAD_REFERENCE` (a reference not finite) or
+        :data:`BAD_CODE` (a kernel id the dispatch does not know), and whether ``T(Theta)``
+        is singular at ``q``.
+    """
     for j in range(q.shape[0]):
         if not abs(q[j]) <= MAX_CONFIGURATION:  # also NaN (Robot.check_q)
-            return BAD_INPUT
+            return BAD_INPUT, False
     for j in range(sigma_d.shape[0]):
         if not (math.isfinite(sigma_d[j]) and math.isfinite(sigma_dot_d[j])):
-            return BAD_REFERENCE
+            return BAD_REFERENCE, False
     singular, ok = evaluate(q, obj, fp, ip, w)
-    if not ok:
-        return BAD_CODE
+    return (OK if ok else BAD_CODE), singular
+
+
+@jit
+def step_kernel(q, sigma_d, sigma_dot_d, act, obj, fp, ip, zeta, w, iw):  # type: ignore[no-untyped-def]
+    """One control step into ``zeta`` (6+n,); returns a status code (:mod:`.layout`)."""
+    status, singular = checked_evaluate(q, sigma_d, sigma_dot_d, obj, fp, ip, w)
+    if status != OK:
+        return status
     zero = fview(fp, ip[FS + F_ZERO], ip[H_MT])
     return solve(sigma_d, sigma_dot_d, zero, act, singular, fp, ip, w, iw, zeta)
 
