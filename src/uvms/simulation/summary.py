@@ -266,42 +266,56 @@ class _LimitCycleTracker:
     def __init__(self, threshold: FloatArray) -> None:
         self.threshold = threshold
         dof = threshold.shape[0]
-        self.tail_z = np.empty((0, dof))  # the last (up to) two rows of zeta
+        self._threshold_col = threshold[:, None]
+        # Component-major (dof, rows) throughout: every operation runs along contiguous rows.
+        self.tail_z = np.empty((dof, 0))  # the last (up to) two rows of zeta, transposed
         self.tail_t = np.empty(0)
         self.run = np.zeros(dof, dtype=np.int64)
         self.since = np.full(dof, math.nan)
         self.peak = np.zeros(dof)
 
     def update(self, t: FloatArray, zeta: FloatArray) -> None:
-        z = np.vstack([self.tail_z, zeta])
-        tt = np.concatenate([self.tail_t, t])
+        z = np.concatenate((self.tail_z, zeta.T), axis=1)  # (dof, rows)
+        tt = np.concatenate((self.tail_t, t))
         new = zeta.shape[0]
-        if z.shape[0] >= 3:
-            d = np.diff(z, axis=0)  # d[i] = z[i+1] - z[i]
-            big = np.abs(d) > self.threshold
-            alt = big[1:] & big[:-1] & (np.sign(d[1:]) == -np.sign(d[:-1]))  # row i + 2 of z
-            alt = alt[-new:] if alt.shape[0] > new else alt
-            n = alt.shape[0]
-            first = z.shape[0] - n  # the z row of alt[0]
-            # trailing[i, j]: the largest |d[i:, j]| (a cumulative maximum from the end)
-            trailing = np.maximum.accumulate(np.abs(d)[::-1], axis=0)[::-1]
-            broken = ~alt
-            has_break = broken.any(axis=0)
-            # the first alternating index of each column's trailing run (n: none)
-            start = np.where(has_break, n - np.argmax(broken[::-1], axis=0), 0)
+        if z.shape[1] >= 3:
+            d = z[:, 1:] - z[:, :-1]  # d[:, i] = z[:, i+1] - z[:, i]
+            abs_d = np.abs(d)
+            big = abs_d > self._threshold_col
+            sign = np.sign(d)
+            alt = big[:, 1:] & big[:, :-1] & (sign[:, 1:] == -sign[:, :-1])  # row i + 2 of z
+            alt = alt[:, -new:] if alt.shape[1] > new else alt
+            n = alt.shape[1]
+            first = z.shape[1] - n  # the z row of alt[:, 0]
+            cols = np.arange(alt.shape[0])
+            # the last break of each component (0 where none: told apart by has_break)
+            last_break = n - 1 - np.argmax(~alt[:, ::-1], axis=1)
+            has_break = ~alt[cols, last_break]
+            # the first alternating index of each component's trailing run (n: none)
+            start = np.where(has_break, last_break + 1, 0)
             whole = ~has_break  # the chunk alternates throughout: the run goes on
-            fresh = whole & (self.run == 0)
-            self.since[fresh] = tt[first - 2]
-            self.run[whole] += n
-            self.peak[whole] = np.maximum(self.peak[whole], trailing[first - 2, whole])
             cut = has_break
-            self.run[cut] = n - start[cut]
-            going = cut & (self.run > 0)
-            rows = first + start[going] - 2  # the z row before the run's first alternation
-            self.since[going] = tt[rows]
-            self.peak[going] = trailing[rows, np.flatnonzero(going)]
-            self.peak[cut & (self.run == 0)] = 0.0
-        self.tail_z = z[-2:].copy()
+            run = np.where(whole, self.run + n, n - start)
+            going = cut & (run > 0)
+            rows = first + start - 2  # the z row before the run's first alternation
+            # The largest |d[r:]| of a component is needed from r = first - 2 when it alternates
+            # throughout and from its run's row when a run goes on: a cumulative maximum from
+            # the end over the rows from the first of those only (earlier rows do not change it).
+            need = whole | going
+            if need.any():
+                r0 = int(np.min(np.where(whole, first - 2, rows)[need]))
+                trailing = np.maximum.accumulate(abs_d[:, r0:][:, ::-1], axis=1)[:, ::-1]
+                if whole.any():
+                    fresh = whole & (self.run == 0)
+                    self.since[fresh] = tt[first - 2]
+                    peak = trailing[whole, first - 2 - r0]
+                    self.peak[whole] = np.maximum(self.peak[whole], peak)
+                if going.any():
+                    self.since[going] = tt[rows[going]]
+                    self.peak[going] = trailing[np.flatnonzero(going), rows[going] - r0]
+            self.run = run
+            self.peak[cut & (run == 0)] = 0.0
+        self.tail_z = z[:, -2:].copy()
         self.tail_t = tt[-2:].copy()
 
     def result(self, names: tuple[str, ...], limits: FloatArray) -> dict[str, Any] | None:
