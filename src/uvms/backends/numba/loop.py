@@ -1,6 +1,7 @@
 """The mission loop (compiled): the twin of :class:`uvms.simulation.loop.ReferenceRunner`.
 
-:class:`NumbaRunner` packs a mission once -- the control problem (:func:`.pack.pack_problem`)
+:class:`NumbaRunner` packs a mission once -- the control problem (:func:`.pack.pack_problem`,
+through the cache of :mod:`.packcache`)
 and the loop's own data (activations, profiles, limits, disturbances, the log layout) -- and
 runs it a chunk of rows at a time with :func:`run_chunk`, step for step what the reference
 does. Its state (pose, joints, assignments) lives in two arrays between chunks, so a run can
@@ -57,7 +58,7 @@ from uvms.backends.numba.layout import (
     W_SIGMA,
     WS,
 )
-from uvms.backends.numba.pack import pack_problem
+from uvms.backends.numba.packcache import pack_problem_cached
 from uvms.backends.numba.profiles import PROFILE_CODES, profile_timing
 from uvms.backends.numba.rotations import (
     euler_from_rotation,
@@ -601,7 +602,7 @@ class NumbaRunner:
         self.layout = layout_of(mission)
         robot = mission.robot
         tasks = [s.task for s in mission.tasks]
-        packed = pack_problem(
+        packed = pack_problem_cached(
             robot, tasks, mission.method, mission.damping, mission.weights, DEFAULT_RTOL, KERNELS
         )
         self._packed = packed
