@@ -95,3 +95,19 @@ def test_a_mission_run_sees_a_task_changed_between_runs() -> None:
     uncached = uvms.simulate(m, backend="numba")
     assert np.array_equal(second.log.data, uncached.log.data)
     assert not np.array_equal(first.log.data, second.log.data)
+
+
+def test_groups_that_equality_cannot_tell_apart_are_not_cached() -> None:
+    # 0.0 == -0.0 (and NaN != NaN): such groups would share or miss a key, so no key at all
+    from uvms.backends.numba.packcache import _exact_floats
+    from uvms.tasks.compiled import LinearRows, Source, Term
+
+    def rows(coef: float, const: float) -> tuple[LinearRows]:
+        return (
+            LinearRows(terms=((Term(Source.Q, 0, coef),),), constants=(const,), angular=(False,)),
+        )
+
+    assert _exact_floats(rows(1.0, 0.0))
+    assert not _exact_floats(rows(-0.0, 0.0))
+    assert not _exact_floats(rows(1.0, -0.0))
+    assert not _exact_floats(rows(float("nan"), 0.0))

@@ -36,8 +36,8 @@ def prepare_mission(mission: Mission, method: str | None) -> Mission:
     if not isinstance(mission, Mission):
         hint = " (load it with uvms.load_mission(name))" if isinstance(mission, str | Path) else ""
         raise InputError(f"mission: expected a Mission{hint}, got {type(mission).__name__}")
-    if method is None:
-        return mission
+    if method is None or method == mission.method:
+        return mission  # a Mission is frozen: the same mission, not a re-validated copy
     if method not in METHODS:
         raise ControlError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     return mission.with_method(method)
