@@ -16,6 +16,7 @@ scratch ``lw`` each have their segments listed below (``MF_*``, ``MI_*``, ``SF_*
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Sequence
@@ -580,9 +581,13 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
 def _segments(parts: Sequence[ArrayLike], dtype: type) -> tuple[NDArray[np.generic], list[int]]:
     """Concatenate ``parts``; return the array and the offset of each part."""
     arrays: list[NDArray[np.generic]] = [np.asarray(p, dtype=dtype).ravel() for p in parts]
-    offsets = np.concatenate([[0], np.cumsum([a.shape[0] for a in arrays])]).astype(int)
     flat = np.concatenate(arrays) if arrays else np.zeros(0, dtype=dtype)
-    return np.ascontiguousarray(flat, dtype=dtype), [int(o) for o in offsets[:-1]]
+    return np.ascontiguousarray(flat, dtype=dtype), _starts([a.shape[0] for a in arrays])
+
+
+def _starts(sizes: Sequence[int]) -> list[int]:
+    """The start of each of consecutive segments of ``sizes``: ``[0, s0, s0 + s1, ...]``."""
+    return [0, *itertools.accumulate(sizes)][: len(sizes)]
 
 
 class NumbaRunner:
@@ -683,12 +688,12 @@ class NumbaRunner:
         head[MI_SATURATION] = SATURATION_CODES[mission.saturation]
         head[_FB : _FB + MF_COUNT] = fo
         head[_IB : _IB + MI_COUNT] = np.asarray(io) + MI_HEADER
-        head[_SFB : _SFB + SF_COUNT] = np.concatenate([[0], np.cumsum(sf_sizes)[:-1]])
-        head[_SIB : _SIB + SI_COUNT] = np.concatenate([[0], np.cumsum(si_sizes)[:-1]])
-        head[_LWB : _LWB + LW_COUNT] = np.concatenate([[0], np.cumsum(lw_sizes)[:-1]])
+        head[_SFB : _SFB + SF_COUNT] = _starts(sf_sizes)
+        head[_SIB : _SIB + SI_COUNT] = _starts(si_sizes)
+        head[_LWB : _LWB + LW_COUNT] = _starts(lw_sizes)
         self._mf = mf
         self._mi: IntArray = np.ascontiguousarray(np.concatenate([head, ints]), dtype=np.int64)
-        sf = np.zeros(int(np.sum(sf_sizes)))
+        sf = np.zeros(sum(sf_sizes))
         self._sf = sf
         self._sf_seg(SF_P)[:] = mission.q0[:3]
         R0 = np.empty((3, 3))
@@ -696,8 +701,8 @@ class NumbaRunner:
         self._sf_seg(SF_R)[:] = R0.ravel()
         self._sf_seg(SF_JOINTS)[:] = mission.q0[6:]
         self._sf_seg(SF_ACTIVATED)[:] = np.nan
-        self._si = np.zeros(int(np.sum(si_sizes)), dtype=np.int64)
-        self._lw = np.zeros(int(np.sum(lw_sizes)))
+        self._si = np.zeros(sum(si_sizes), dtype=np.int64)
+        self._lw = np.zeros(sum(lw_sizes))
         self._w = np.zeros(packed.work_size)
         self._iw = np.zeros(packed.iwork_size, dtype=np.int64)
         self._noisy = noisy
