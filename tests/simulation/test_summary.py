@@ -181,3 +181,51 @@ def test_the_classical_method_flips_the_pitch_rate_of_the_conflicting_mission(
         uvms.simulate(mission.with_method("augmented"), backend=backend).summary["limit_cycle"]
         is None
     )
+
+
+def _trailing_run_by_definition(
+    t: np.ndarray, z: np.ndarray, threshold: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per component, the trailing alternating run, its start time and peak |d|, row by row
+    from the end of the whole stream (the definition of the limit-cycle tracker)."""
+    dof = z.shape[1]
+    run, since, peak = np.zeros(dof, dtype=np.int64), np.full(dof, np.nan), np.zeros(dof)
+    d = np.diff(z, axis=0)
+    for j in range(dof):
+        i = z.shape[0] - 1  # the z row whose alternation is tested: d[i - 1] against d[i - 2]
+        while i >= 2:
+            a, b = d[i - 1, j], d[i - 2, j]
+            if not (abs(a) > threshold[j] and abs(b) > threshold[j] and np.sign(a) == -np.sign(b)):
+                break
+            run[j] += 1
+            i -= 1
+        if run[j]:
+            s = z.shape[0] - 2 - run[j]  # the first alternating index: z row s + 2
+            since[j], peak[j] = t[s], np.max(np.abs(d[s:, j]))
+    return run, since, peak
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_limit_cycle_tracker_matches_its_definition_on_long_chunks(seed: int) -> None:
+    # long oscillating tails and chunks far longer than the rows the tracker looks at first
+    from uvms.simulation.summary import _LimitCycleTracker
+
+    rng = np.random.default_rng(seed)
+    rows, dof = 1500, 4
+    z = rng.standard_normal((rows, dof)) * 0.001
+    for j in range(dof):
+        begin = int(rng.integers(0, rows))
+        z[begin:, j] = (-1.0) ** np.arange(rows - begin) * rng.uniform(0.05, 0.1, rows - begin)
+    t = np.arange(rows) * 0.01
+    threshold = np.full(dof, 0.01)
+    tracker = _LimitCycleTracker(threshold)
+    done = 0
+    while done < rows:
+        k = int(rng.choice([1, 2, 70, 400, 2000]))
+        tracker.update(t[done : done + k], z[done : done + k])
+        done += k
+        run, since, peak = _trailing_run_by_definition(t[:done], z[:done], threshold)
+        assert np.array_equal(tracker.run, run)
+        going = run > 0
+        assert np.array_equal(tracker.since[going], since[going])
+        assert np.array_equal(tracker.peak[going], peak[going])
