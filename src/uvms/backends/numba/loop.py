@@ -1,7 +1,6 @@
 """The mission loop (compiled): the twin of :class:`uvms.simulation.loop.ReferenceRunner`.
 
-:class:`NumbaRunner` packs a mission once -- the control problem (:func:`.pack.pack_problem`,
-through the cache of :mod:`.packcache`)
+:class:`NumbaRunner` packs a mission once -- the control problem (:func:`.pack.pack_problem`)
 and the loop's own data (activations, profiles, limits, disturbances, the log layout) -- and
 runs it a chunk of rows at a time with :func:`run_chunk`, step for step what the reference
 does. Its state (pose, joints, assignments) lives in two arrays between chunks, so a run can
@@ -65,7 +64,7 @@ from uvms.backends.numba.layout import (
     W_SIGMA,
     WS,
 )
-from uvms.backends.numba.packcache import pack_problem_cached
+from uvms.backends.numba.pack import pack_problem
 from uvms.backends.numba.profiles import PROFILE_CODES, profile_timing
 from uvms.backends.numba.rotations import (
     euler_from_rotation,
@@ -615,7 +614,7 @@ class NumbaRunner:
         self.layout = layout_of(mission)
         robot = mission.robot
         tasks = [s.task for s in mission.tasks]
-        packed = pack_problem_cached(
+        packed = pack_problem(
             robot, tasks, mission.method, mission.damping, mission.weights, DEFAULT_RTOL, KERNELS
         )
         self._packed = packed
