@@ -20,9 +20,9 @@ Measures, for each priority method (paper, augmented, classical, icat, hqp):
 "hqp" has no compiled mission loop (the compiled loop cannot call DAQP; the NumPy loop takes
 about 5-10 s a run here): it runs the missions and a subsample of the campaign (the first
 ``--hqp-runs`` draws, default 20), or, with ``--hqp-update N``, the first N draws of the
-campaign already in the JSON, in ``--jobs`` processes. The other methods run compiled (numba). Results go to
-``docs/data/limits.json``; the markdown tables in docs/control.md, between the markers, are
-rendered from that JSON.
+campaign already in the JSON, in ``--jobs`` processes. The other methods run compiled
+(numba). Results go to ``docs/data/limits.json``; the markdown tables in docs/control.md,
+between the markers, are rendered from that JSON.
 
 Usage::
 
