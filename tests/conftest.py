@@ -5,6 +5,8 @@ gets a faithful simulation by injected errors: a rename across the "mount point"
 EXDEV, creating anything on the "read-only" one fails with EROFS. Either way the test runs
 (no skip), and ``request.node.user_properties`` records which it was. ``UVMS_TEST_NO_MOUNT=1``
 forces the simulation (to test it where mounting works).
+
+Also :func:`run_tool`, which runs one of the repository's scripts (the docs-table checks).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import errno
 import http.server
 import os
 import subprocess
+import sys
 import uuid
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -254,3 +257,25 @@ def service() -> Iterator[Callable[[str], _Service]]:
     yield start
     for s in started:
         s.close()
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def run_tool() -> Callable[..., subprocess.CompletedProcess[str]]:
+    """``run_tool("tools/x.py", "--check", timeout=120)``: a repository script (path relative
+    to the repository) in a fresh interpreter, from the repository, with ``MPLBACKEND=Agg``;
+    its output captured as text."""
+
+    def run(script: str, *args: str, timeout: float) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [sys.executable, str(ROOT / script), *args],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            env={**os.environ, "MPLBACKEND": "Agg"},
+            timeout=timeout,
+        )
+
+    return run

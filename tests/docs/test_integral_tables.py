@@ -4,24 +4,15 @@ from the committed tools/integral/results.json."""
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[2]
-SCRIPT = ROOT / "tools" / "integral" / "measure.py"
 
 
-def test_the_committed_tables_are_the_ones_the_script_renders() -> None:
-    proc = subprocess.run(
-        [sys.executable, str(SCRIPT), "--check"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        env={**os.environ, "MPLBACKEND": "Agg"},
-        timeout=120,
-    )
+def test_the_committed_tables_are_the_ones_the_script_renders(run_tool: Callable[..., Any]) -> None:
+    proc = run_tool("tools/integral/measure.py", "--check", timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 

@@ -6,11 +6,10 @@ from __future__ import annotations
 import copy
 import importlib.util
 import json
-import os
-import subprocess
-import sys
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "tools" / "limits" / "measure.py"
@@ -24,15 +23,10 @@ def _module() -> ModuleType:
     return module
 
 
-def test_committed_tables_are_the_rendering_of_the_committed_json() -> None:
-    proc = subprocess.run(
-        [sys.executable, str(SCRIPT), "--check"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        env={**os.environ, "MPLBACKEND": "Agg"},
-        timeout=120,
-    )
+def test_committed_tables_are_the_rendering_of_the_committed_json(
+    run_tool: Callable[..., Any],
+) -> None:
+    proc = run_tool("tools/limits/measure.py", "--check", timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
