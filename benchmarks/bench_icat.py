@@ -43,6 +43,7 @@ from common import (
     machine,
     machine_lines,
     measure,
+    print_tables,
     stats_us,
     table,
     write_results,
@@ -279,15 +280,7 @@ def main() -> None:
             targets,
         ),
     }
-    for name, tab in tables.items():
-        print(f"\n{name}:")
-        for row in tab["rows"]:
-            print(
-                "  "
-                + ", ".join(
-                    f"{k}={v:.4g}" if isinstance(v, float) else str(v) for k, v in row.items()
-                )
-            )
+    print_tables(tables)
     write_results("bench_icat", sys.argv[1:], info, tables, notes, args.quick)
 
 

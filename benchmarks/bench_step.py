@@ -31,6 +31,7 @@ from common import (
     machine,
     machine_lines,
     measure,
+    print_tables,
     stats_us,
     table,
     write_results,
@@ -242,15 +243,7 @@ def main(argv: list[str] | None = None) -> None:
             targets,
         ),
     }
-    for name, tab in tables.items():
-        print(f"\n{name}:")
-        for row in tab["rows"]:
-            print(
-                "  "
-                + ", ".join(
-                    f"{k}={v:.4g}" if isinstance(v, float) else str(v) for k, v in row.items()
-                )
-            )
+    print_tables(tables)
     write_results(
         "bench_step", sys.argv[1:] if argv is None else argv, info, tables, notes, args.quick
     )

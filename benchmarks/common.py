@@ -148,6 +148,16 @@ def table(columns: list[dict[str, str]], rows: list[dict[str, Any]]) -> dict[str
     return {"columns": columns, "rows": rows}
 
 
+def print_tables(tables: dict[str, dict[str, Any]]) -> None:
+    """Print each table's rows on stdout, one line per row (a float as ``key=value`` to 4
+    significant digits, anything else as its value): the run's console summary."""
+    for name, tab in tables.items():
+        print(f"\n{name}:")
+        for row in tab["rows"]:
+            cells = (f"{k}={v:.4g}" if isinstance(v, float) else str(v) for k, v in row.items())
+            print("  " + ", ".join(cells))
+
+
 def write_results(
     name: str,
     argv: Sequence[str],
