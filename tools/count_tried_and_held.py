@@ -62,7 +62,8 @@ KINDS: dict[str, str] = {
     ),
     "signals": (
         "SIGTERM, SIGINT and SIGHUP during `run --stream`, while waiting for a scheduler and "
-        "during a folder swap; signals ignored on purpose stay ignored"
+        "during a folder swap; signals ignored on purpose stay ignored; a signal whose exception "
+        "C code swallowed still ends a campaign"
     ),
     "cluster addresses": (
         "`--scheduler` malformed, an HTTP server, a silent port, a port that hangs up, six "

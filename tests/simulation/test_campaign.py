@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import json
 import re
+import signal
 import time
 import tomllib
 from dataclasses import replace
@@ -16,6 +17,7 @@ import numpy as np
 import pytest
 
 from uvms.errors import ConfigError, ControlError, InputError
+from uvms.io.signals import Terminated, install_handlers
 from uvms.simulation import campaign as campaign_module
 from uvms.simulation.campaign import (
     CSV_SUMMARY_KEYS,
@@ -425,6 +427,40 @@ def test_variants_are_sampled_as_they_are_dispatched_not_all_up_front(
     with pytest.raises(_Stop) as info:
         run_campaign(small_mission, runs=100_000, seed=0, workers=1, progress=False)
     assert info.value.args[0] <= 16  # one chunk, not 100,000 variants
+
+
+@pytest.mark.tried("signals")
+@pytest.mark.parametrize("workers", [1, 2], ids=["in-process", "worker-processes"])
+def test_a_stop_signal_that_c_code_swallowed_still_ends_the_campaign(
+    small_mission: Path, monkeypatch: pytest.MonkeyPatch, workers: int
+) -> None:
+    # C code that calls Python back (pydantic-core, a finaliser) prints the handler's exception
+    # as "Exception ignored in" and drops it; the campaign must stop all the same.
+    sampled: list[int] = []
+    swallowed: list[BaseException] = []
+    real = campaign_module.sample_variant
+
+    def swallowing(*args: Any, **kwargs: Any) -> Any:
+        sampled.append(1)
+        if len(sampled) == 3:
+            try:
+                signal.raise_signal(signal.SIGTERM)  # its handler runs before this returns
+            except KeyboardInterrupt as exc:  # dropped, as PyErr_WriteUnraisable does
+                swallowed.append(exc)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(campaign_module, "sample_variant", swallowing)
+    saved = signal.getsignal(signal.SIGTERM)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    restore = install_handlers()
+    try:
+        with pytest.raises(Terminated):
+            run_campaign(small_mission, runs=200, seed=0, workers=workers, progress=False)
+    finally:
+        restore()
+        signal.signal(signal.SIGTERM, saved)
+    assert len(swallowed) == 1 and isinstance(swallowed[0], Terminated)
+    assert len(sampled) <= 64  # stopped at the next check, not after the 200 runs
 
 
 def test_a_lazily_sampled_campaign_gives_the_runs_of_the_eager_one(

@@ -6,6 +6,10 @@ block: a half-written temporary folder stays on disk. :func:`install_handlers` t
 a :class:`Terminated` exception (a :class:`KeyboardInterrupt`), so the same clean-up runs as
 for Ctrl-C. :func:`deferred_signals` holds SIGINT, SIGTERM and SIGHUP back for the few
 renames that swap an output folder into place, and delivers them right after.
+
+The handler also records each signal it raises for (:mod:`uvms._interrupts`): when the
+exception is dropped by C code that calls Python back (it prints "Exception ignored in"), a
+long loop such as a campaign's raises it again between two units of work.
 """
 
 from __future__ import annotations
@@ -17,35 +21,16 @@ from contextlib import contextmanager
 from types import FrameType
 from typing import Any
 
+from uvms._interrupts import Terminated, raise_for, raise_recorded
+
 __all__ = ["Terminated", "deferred_signals", "exit_status", "install_handlers"]
 
 #: The signals that stop a run: interrupt (Ctrl-C), terminate, hang-up.
 HANDLED: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
-class Terminated(KeyboardInterrupt):
-    """The process got SIGTERM or SIGHUP: unwinds the stack like Ctrl-C.
-
-    A :class:`KeyboardInterrupt` (not a :class:`uvms.errors.UvmsError`: it reports no
-    mistake), so every ``except KeyboardInterrupt`` clean-up also runs on SIGTERM.
-
-    Attributes:
-        signum: The signal number.
-    """
-
-    def __init__(self, signum: int) -> None:
-        self.signum = signum
-        super().__init__(f"terminated by {signal.Signals(signum).name}")
-
-
 _depth = 0
 _pending: int | None = None
-
-
-def _raise_for(signum: int) -> None:
-    if signum == signal.SIGINT:
-        raise KeyboardInterrupt
-    raise Terminated(signum)
 
 
 def _handler(signum: int, frame: FrameType | None) -> None:
@@ -53,7 +38,7 @@ def _handler(signum: int, frame: FrameType | None) -> None:
     if _depth > 0:
         _pending = signum
         return
-    _raise_for(signum)
+    raise_recorded(signum)  # recorded too: C code may swallow the exception (uvms._interrupts)
 
 
 def _is_default(current: Any, sig: signal.Signals) -> bool:
@@ -115,7 +100,7 @@ def deferred_signals() -> Iterator[None]:
             _pending = None
         restore()
         if pending is not None:
-            _raise_for(pending)
+            raise_for(pending)
 
 
 def exit_status(exc: BaseException) -> int:

@@ -40,6 +40,7 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import AfterValidator, Field
 
+from uvms import _interrupts
 from uvms._config import StrictModel, read_named_toml, validate
 from uvms.control.priority import METHODS
 from uvms.errors import (
@@ -656,6 +657,11 @@ def _failed_chunk(chunk: list[_Item], exc: BaseException) -> list[_Outcome]:
     return [(index, None, f"{type(exc).__name__}: {exc}") for index, _ in chunk]
 
 
+#: Seconds between two checks for a stop signal whose exception was swallowed (uvms._interrupts)
+#: while the workers run.
+_CHECK_EVERY_S = 0.5
+
+
 def _worker_init() -> None:
     """Worker processes leave Ctrl-C to the parent, which stops them (no worker tracebacks)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -679,6 +685,7 @@ def _run_local(
     outcomes: list[_Outcome] = []
     if workers == 1:
         for chunk in chunks:
+            _interrupts.raise_if_swallowed()
             outcomes += _run_chunk(chunk, method)
             update(len(chunk))
         return outcomes
@@ -696,7 +703,8 @@ def _run_local(
     try:
         fill()
         while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            _interrupts.raise_if_swallowed()
+            done, _ = wait(pending, timeout=_CHECK_EVERY_S, return_when=FIRST_COMPLETED)
             for fut in done:
                 chunk = pending.pop(fut)
                 try:
@@ -871,6 +879,7 @@ def _run_dask(
         outcomes: list[_Outcome] = []
         fill()
         for fut in running:
+            _interrupts.raise_if_swallowed()
             chunk = by_key.pop(fut.key)
             try:
                 outcomes += fut.result()
@@ -970,6 +979,7 @@ def run_campaign(
     bar = _progress_bar(runs, progress, f"campaign {nominal.name}")
     variants = _Variants(data, spec, path, seed, runs, allow_long, bar.update)
     outcomes: list[_Outcome] = []
+    _interrupts.forget()  # a stop signal from now on ends the campaign, even if C code drops it
     try:
         if scheduler is None:
             chunks = variants.chunks(_chunk_size(runs, n_workers))
