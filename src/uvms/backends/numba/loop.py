@@ -376,6 +376,20 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
     o_ang = ip[IS + I_ROW_ANG]
     obj = fview(lw, mi[_LWB + LW_OBJ], 3)
     dynamic = dyn_i[0] != 0
+    # Scalars the steps read, loaded once: kept in registers (a store into a float array
+    # would otherwise make the compiled code reload them from the int arrays every step).
+    lay_q, lay_zeta, lay_cmd = lay[LO_Q], lay[LO_ZETA], lay[LO_CMD]
+    lay_grasper, lay_sat, lay_obj = lay[LO_GRASPER], lay[LO_SAT], lay[LO_OBJ]
+    lay_current = lay[LO_TASKS + nt]
+    levels = mi[MI_SATURATION] == SAT_LEVELS
+    enforce = mi[MI_ENFORCE] != 0
+    drift = mi[MI_DRIFT]
+    at_nlev = ip[IWS + IW_NLEV]
+    at_abort_pitch = mi[_SFB + SF_ABORT_PITCH]
+    integral = False  # some row has integral action (else the bias stays 0 and I is unused)
+    for r in range(mt):
+        if kir[r] != 0.0:
+            integral = True
     rows = out.shape[0]
     written = 0
     while written < rows and si[SI_STOP] == STOP_NONE and si[SI_K] <= steps:
@@ -459,27 +473,28 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
             dynamic_observe(obs, R, obs_gain, dt, dyn_f, dyn_p, dyn_s)
         elif obs_gain > 0.0:
             _observe(obs, qn if noisy else q, dt, obs_gain, k)
-        _integral_bias(integ, kir, bias)
+        if integral:
+            _integral_bias(integ, kir, bias)
         status = solve(sd, rate, bias, act, singular, fp, ip, w, iw, cmd)
         if status != OK:
             if status == SINGULAR:
                 si[SI_STOP] = STOP_SINGULAR_START if k == 0 else STOP_SINGULAR
-                sf[mi[_SFB + SF_ABORT_PITCH]] = qn[4] if noisy else q[4]
+                sf[at_abort_pitch] = qn[4] if noisy else q[4]
             else:
                 si[SI_STOP] = STOP_BAD_CODE
             break
         # the velocity limits and the joint ranges
-        if mi[MI_SATURATION] == SAT_LEVELS:
+        if levels:
             for j in range(dof):
                 box_lo[j] = -vlim[j]
                 box_hi[j] = vlim[j]
-            if mi[MI_ENFORCE] != 0:
+            if enforce:
                 for j in range(n):
                     lo = min((jlim[j, 0] - joints[j]) / dt, 0.0)
                     hi = max((jlim[j, 1] - joints[j]) / dt, 0.0)
                     box_lo[6 + j] = max(box_lo[6 + j], lo)
                     box_hi[6 + j] = min(box_hi[6 + j], hi)
-            nlev = iw[ip[IWS + IW_NLEV]]
+            nlev = iw[at_nlev]
             saturate_levels(incs, nlev, box_lo, box_hi, zeta, scales)
             scale = 1.0
             for i in range(nt):
@@ -503,7 +518,7 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
                 scale = 1.0 / worst
             for i in range(nt):
                 tscale[i] = scale
-            if mi[MI_ENFORCE] != 0:
+            if enforce:
                 for j in range(n):
                     lo = min((jlim[j, 0] - joints[j]) / dt, 0.0)
                     hi = max((jlim[j, 1] - joints[j]) / dt, 0.0)
@@ -512,16 +527,17 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
             zeta[6 + stuck] = 0.0
         if obs_gain > 0.0 and not dynamic:
             _feed_forward(obs, zeta, Rm, vlim)
-        _advance_integrals(sd, act, tscale, dt, fp, ip, w, kir, ilim, integ, ei, geo)
+        if integral:
+            _advance_integrals(sd, act, tscale, dt, fp, ip, w, kir, ilim, integ, ei, geo)
         # the row
         row[0] = t
         for j in range(dof):
-            row[lay[LO_Q] + j] = q[j]
-            row[lay[LO_ZETA] + j] = zeta[j]
-            row[lay[LO_CMD] + j] = cmd[j]
+            row[lay_q + j] = q[j]
+            row[lay_zeta + j] = zeta[j]
+            row[lay_cmd + j] = cmd[j]
         for r in range(3):
-            row[lay[LO_GRASPER] + r] = g_true[r]
-        row[lay[LO_SAT]] = scale
+            row[lay_grasper + r] = g_true[r]
+        row[lay_sat] = scale
         for i in range(nt):
             a, b = ip[o_trow + i], ip[o_trow + i + 1]
             col = lay[LO_TASKS + i]
@@ -537,18 +553,18 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
             for r in range(a, b):
                 row[col + m + r - a] = actrow[r]
             row[col + 2 * m] = 1.0 if active[i] != 0 else 0.0
-        if lay[LO_OBJ] >= 0:
+        if lay_obj >= 0:
             for r in range(3):
-                row[lay[LO_OBJ] + r] = obj[r]
-        cur = lay[LO_TASKS + nt]
+                row[lay_obj + r] = obj[r]
+        cur = lay_current
         if cur >= 0:
-            sw = math.sin(2.0 * math.pi * t / period) if mi[MI_DRIFT] == DRIFT_VARYING else 0.0
+            sw = math.sin(2.0 * math.pi * t / period) if drift == DRIFT_VARYING else 0.0
             for r in range(3):
-                row[cur + r] = current[r] + ampl[r] * sw if mi[MI_DRIFT] != DRIFT_NONE else 0.0
+                row[cur + r] = current[r] + ampl[r] * sw if drift != DRIFT_NONE else 0.0
                 row[cur + 3 + r] = obs[r]
         if dynamic:
             current_at(
-                mi[MI_DRIFT] != DRIFT_NONE, mi[MI_DRIFT] == DRIFT_VARYING, current, ampl,
+                drift != DRIFT_NONE, drift == DRIFT_VARYING, current, ampl,
                 period, t, dyn_s, n, dyn_p[1],
             )  # fmt: skip
             dynamic_row(row, zeta, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w)
@@ -572,7 +588,6 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
                 p[r] = p2[r]
                 for c in range(3):
                     R[r, c] = R2[r, c]
-            drift = mi[MI_DRIFT]
             if drift == DRIFT_CONSTANT:
                 for r in range(3):
                     p[r] = p[r] + current[r] * dt
