@@ -27,7 +27,10 @@ _TWO_PI = 2.0 * math.pi
 @jit
 def wrap_angle(a):  # type: ignore[no-untyped-def]
     """Wrap an angle (rad) to (-pi, pi], exactly as :func:`uvms.model.rotations.wrap_angle`."""
-    r = (_PI - a) % _TWO_PI  # Python's float modulo: the divisor's sign, as np.mod
+    x = _PI - a
+    # Python's float modulo (the divisor's sign, as np.mod); in [0, 2 pi) it is x itself, the
+    # same float, so the call (a tenth of a microsecond per angle row) is skipped there
+    r = x if 0.0 <= x < _TWO_PI else x % _TWO_PI
     w = _PI - r
     if w <= -_PI:
         w += _TWO_PI
