@@ -675,3 +675,52 @@ def test_a_task_tolerance_is_one_number_or_one_per_row() -> None:
     assert mission.tasks[1].tolerance == (0.05, 0.05, 0.05)
     assert mission.tasks[3].tolerance == (1.0, 2.0, 3.0, 4.0)
     assert mission.tasks[0].tolerance is None
+
+
+@pytest.mark.parametrize("name", ["paper-grasp", "seabed-approach", "bluerov-grasp-limits"])
+def test_with_method_equals_a_revalidated_copy_and_leaves_the_original(name: str) -> None:
+    from dataclasses import fields
+
+    mission = uvms.load_mission(name)
+    for method in uvms.METHODS:
+        twin = mission.with_method(method)
+        checked = replace(mission, method=method)  # through __post_init__ again
+        assert twin is not mission and twin.method == method
+        for f in fields(mission):
+            a, b = getattr(twin, f.name), getattr(checked, f.name)
+            if isinstance(a, np.ndarray):
+                np.testing.assert_array_equal(a, b)
+                assert not a.flags.writeable
+            else:
+                assert a == b, f.name
+    assert mission.method == uvms.load_mission(name).method
+
+
+def test_with_method_rejects_an_unknown_method_by_name() -> None:
+    from uvms.errors import ControlError
+
+    with pytest.raises(ControlError, match=r"method: expected one of .*got 'fastest'"):
+        uvms.load_mission("paper-grasp").with_method("fastest")
+
+
+def test_a_missions_arrays_are_read_only_copies_of_what_was_given() -> None:
+    mission = uvms.load_mission("paper-grasp")
+    dof = mission.robot.dof
+    given = {"weights": np.diag(np.arange(1.0, dof + 1.0)), "q0": np.array(mission.q0)}
+    built = replace(mission, **given)
+    kept = {k: v.copy() for k, v in given.items()}
+    for key, array in given.items():
+        array[0] = 99.0  # the caller's array changes; the mission's does not
+        value = getattr(built, key)
+        np.testing.assert_array_equal(value, kept[key])
+        assert not value.flags.writeable, key
+        with pytest.raises(ValueError, match="read-only"):
+            value[0] = 99.0
+
+
+def test_mission_weights_of_the_wrong_shape_are_an_input_error() -> None:
+    from uvms.errors import InputError
+
+    mission = uvms.load_mission("paper-grasp")
+    with pytest.raises(InputError, match=r"weights: expected shape \(10, 10\), got \(3, 3\)"):
+        replace(mission, weights=np.eye(3))

@@ -17,8 +17,7 @@ from typing import Any
 import numpy as np
 
 from uvms._validation import FloatArray
-from uvms.control.priority import METHODS
-from uvms.errors import ControlError, InputError
+from uvms.errors import InputError
 from uvms.simulation.engine import open_runner
 from uvms.simulation.loop import Runner
 from uvms.simulation.mission import Mission
@@ -38,9 +37,7 @@ def prepare_mission(mission: Mission, method: str | None) -> Mission:
         raise InputError(f"mission: expected a Mission{hint}, got {type(mission).__name__}")
     if method is None or method == mission.method:
         return mission  # a Mission is frozen: the same mission, not a re-validated copy
-    if method not in METHODS:
-        raise ControlError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
-    return mission.with_method(method)
+    return mission.with_method(method)  # checks the method (ControlError)
 
 
 def mission_extras(mission: Mission) -> dict[str, Any]:
