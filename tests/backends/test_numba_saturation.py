@@ -28,3 +28,27 @@ def test_compiled_saturation_equals_numpy_on_random_stacks():
         saturate_compiled(incs, k, lower, upper, zeta, scales)
         np.testing.assert_allclose(zeta, zeta_ref, rtol=0, atol=TOL)
         np.testing.assert_allclose(scales[:k], scales_ref, rtol=0, atol=TOL)
+
+
+def test_compiled_saturation_is_the_reference_float_for_float_saturated_or_not():
+    # Same operations in the same order: the reference's floats, on stacks well inside the
+    # box, exactly at its edge and far beyond it.
+    rng = np.random.default_rng(3)
+    for _ in range(3000):
+        n = int(rng.integers(1, 11))
+        k = int(rng.integers(1, 6))
+        size = rng.choice([1e-3, 0.05, 0.3, 1.0, 10.0])
+        incs = rng.normal(size=(k, n)) * size * (rng.random((k, n)) < 0.8)
+        limits = rng.uniform(0.05, 2.0, n)
+        limits[rng.random(n) < 0.1] = np.inf
+        if rng.random() < 0.2:  # a level that lands exactly on a bound
+            j = int(rng.integers(n))
+            if np.isfinite(limits[j]):
+                incs[0, j] = limits[j]
+        zeta_ref, scales_ref = saturate_levels(list(incs), limits)
+        lower, upper = check_limits(limits)
+        zeta = np.empty(n)
+        scales = np.full(k, np.nan)
+        saturate_compiled(incs, k, lower, upper, zeta, scales)
+        np.testing.assert_array_equal(zeta, zeta_ref)
+        np.testing.assert_array_equal(scales, scales_ref)
