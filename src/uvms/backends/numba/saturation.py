@@ -1,6 +1,7 @@
 """Compiled twin of :func:`uvms.control.saturation.saturate_levels` (priority-keeping saturation).
 
-Same operations in the same order as the NumPy reference (a test asks for the same floats). No argument checks: the caller validated the limits once.
+Same operations in the same order as the NumPy reference (a test asks for the same floats).
+No argument checks: the caller validated the limits once.
 """
 
 from __future__ import annotations
