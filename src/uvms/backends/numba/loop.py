@@ -390,6 +390,11 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
     for r in range(mt):
         if kir[r] != 0.0:
             integral = True
+    # The true state the log reads: w's own segments (evaluated at q), or, when the step
+    # evaluates again at the measured q, the copies taken before.
+    log_sigma = sig_true if noisy else sigma
+    log_g = g_true if noisy else grasper
+    log_Rg = Rg_true if noisy else Rg
     rows = out.shape[0]
     written = 0
     while written < rows and si[SI_STOP] == STOP_NONE and si[SI_K] <= steps:
@@ -413,14 +418,13 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
         if not ok:
             si[SI_STOP] = STOP_BAD_CODE
             break
-        # what the log needs of the true state
-        for r in range(mt):
-            sig_true[r] = sigma[r]
-        for r in range(3):
-            g_true[r] = grasper[r]
-            for c in range(3):
-                Rg_true[r, c] = Rg[r, c]
-        if noisy:
+        if noisy:  # what the log needs of the true state, before w holds the measured one
+            for r in range(mt):
+                sig_true[r] = sigma[r]
+            for r in range(3):
+                g_true[r] = grasper[r]
+                for c in range(3):
+                    Rg_true[r, c] = Rg[r, c]
             for j in range(dof):
                 qn[j] = q[j] + noise[written, j]
             singular, ok = evaluate(qn, obj, fp, ip, w)
@@ -536,7 +540,7 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
             row[lay_zeta + j] = zeta[j]
             row[lay_cmd + j] = cmd[j]
         for r in range(3):
-            row[lay_grasper + r] = g_true[r]
+            row[lay_grasper + r] = log_g[r]
         row[lay_sat] = scale
         for i in range(nt):
             a, b = ip[o_trow + i], ip[o_trow + i + 1]
@@ -544,9 +548,9 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
             m = b - a
             if ineq[i] != 0:
                 for r in range(a, b):
-                    row[col + r - a] = min(sig_true[r] - lower[r], upper[r] - sig_true[r])
+                    row[col + r - a] = min(log_sigma[r] - lower[r], upper[r] - log_sigma[r])
             elif active[i] != 0:
-                task_error(i, trg, sig_true, Rg_true, ip, geo, row, col - a)
+                task_error(i, trg, log_sigma, log_Rg, ip, geo, row, col - a)
             else:
                 for r in range(m):
                     row[col + r] = 0.0
@@ -575,7 +579,7 @@ def run_chunk(fp, ip, mf, mi, sf, si, noise, out, w, iw, lw, dyn_f, dyn_p, dyn_i
             if not (math.isfinite(zeta[j]) and math.isfinite(cmd[j])):
                 diverged = True
         for r in range(3):
-            if not math.isfinite(g_true[r]):
+            if not math.isfinite(log_g[r]):
                 diverged = True
         if diverged:
             si[SI_STOP] = STOP_DIVERGED
