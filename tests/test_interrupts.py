@@ -63,8 +63,6 @@ def test_forget_drops_a_signal_recorded_before_the_loop_started(handlers: None) 
     _interrupts.raise_if_swallowed()
 
 
-def test_terminated_names_its_signal_and_is_a_keyboard_interrupt() -> None:
-    exc = _interrupts.Terminated(signal.SIGHUP)
-    assert exc.signum == signal.SIGHUP and isinstance(exc, KeyboardInterrupt)
-    assert str(exc) == "terminated by SIGHUP"
+def test_uvms_io_exports_the_terminated_that_the_handler_raises() -> None:
+    # Terminated moved below the layers; uvms.io.signals (and uvms.io) still name it
     assert _interrupts.Terminated is Terminated

@@ -5,7 +5,7 @@ from __future__ import annotations
 import copy
 import tomllib
 import warnings
-from dataclasses import replace
+from dataclasses import fields, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import uvms
-from uvms.errors import ConfigError, UvmsWarning
+from uvms.errors import ConfigError, ControlError, InputError, UvmsWarning
 from uvms.simulation.mission import mission_from_dict
 
 
@@ -679,8 +679,6 @@ def test_a_task_tolerance_is_one_number_or_one_per_row() -> None:
 
 @pytest.mark.parametrize("name", ["paper-grasp", "seabed-approach", "bluerov-grasp-limits"])
 def test_with_method_equals_a_revalidated_copy_and_leaves_the_original(name: str) -> None:
-    from dataclasses import fields
-
     mission = uvms.load_mission(name)
     for method in uvms.METHODS:
         twin = mission.with_method(method)
@@ -697,8 +695,6 @@ def test_with_method_equals_a_revalidated_copy_and_leaves_the_original(name: str
 
 
 def test_with_method_rejects_an_unknown_method_by_name() -> None:
-    from uvms.errors import ControlError
-
     with pytest.raises(ControlError, match=r"method: expected one of .*got 'fastest'"):
         uvms.load_mission("paper-grasp").with_method("fastest")
 
@@ -719,8 +715,6 @@ def test_a_missions_arrays_are_read_only_copies_of_what_was_given() -> None:
 
 
 def test_mission_weights_of_the_wrong_shape_are_an_input_error() -> None:
-    from uvms.errors import InputError
-
     mission = uvms.load_mission("paper-grasp")
     with pytest.raises(InputError, match=r"weights: expected shape \(10, 10\), got \(3, 3\)"):
         replace(mission, weights=np.eye(3))

@@ -161,13 +161,9 @@ def strict(value: Any) -> Any:
     ``NaN`` or ``Infinity``, which strict JSON has no literal for (a diverged run's last
     values are ``null``).
     """
-    kind = type(value)  # the exact types a summary holds first, then their subclasses
+    kind = type(value)  # the exact scalar types a summary holds first, then the containers
     if kind is float:
         return value if math.isfinite(value) else None
-    if kind is dict:
-        return {k: strict(v) for k, v in value.items()}
-    if kind is list:
-        return [strict(v) for v in value]
     if kind in (str, int, bool) or value is None:
         return value
     if isinstance(value, dict):
