@@ -179,11 +179,15 @@ def rotation_error(sigma_d, a, Rg, scratch, out, o):  # type: ignore[no-untyped-
     so3_log(E, fview(out, o, 3))
 
 
-@jit
+@jit(inline="always")
 def task_error(i, sigma_d, sigma, Rg, ip, scratch, out, shift):  # type: ignore[no-untyped-def]
     """Task ``i``'s error ``sigma_d - sigma`` row by row into ``out[r + shift]``: angles wrapped
     to (-pi, pi], a rotation group as :func:`rotation_error` (``Rg`` the grasper's rotation).
-    The one definition the solve, the error integrals and the log rows share."""
+    The one definition the solve, the error integrals and the log rows share.
+
+    Inlined into its callers (numba's ``inline="always"``): called for every task of every
+    step, twice in a mission (the solve and the log row), the call itself cost about 3 % of a
+    mission (``tools/loop_ab.py``)."""
     o_tgrp = ip[IS + I_TASK_GRP]
     o_grow = ip[IS + I_GRP_ROW]
     for gi in range(ip[o_tgrp + i], ip[o_tgrp + i + 1]):
