@@ -371,6 +371,8 @@ class Controller:
             # No flags: the compiled step's default (all active) kernel, no array built.
             act = None if active is None else self._activations(active)
             self._activations_stale = True
+            if references is None and act is None and obj is None:
+                return self._compiled.step(qv)  # what solve() would call, one call less
             # saturate=True: the compiled step saturates in the same call (made so above)
             return self._compiled.solve(qv, references, act, obj)
         limits = self.robot.velocity_limits

@@ -34,6 +34,11 @@ class CompiledStep(Protocol):
         """``zeta`` (dof,) at ``q``, as the reference's ``solve``."""
         ...
 
+    def step(self, q: ArrayLike) -> FloatArray:
+        """``solve(q)``: every task active and aiming at its target, the object at the origin
+        (the call :meth:`~uvms.control.controller.Controller.solve` makes without flags)."""
+        ...
+
 
 #: ``factory(robot, tasks, method, damping, weights, rtol=..., saturate=...) -> CompiledStep``
 #: (``saturate``: its ``solve`` keeps zeta within the robot's velocity limits); raises
