@@ -5,11 +5,16 @@ default backend (compiled), and the compiled controller's flat call
 ``NumbaController.step(q)``. B is the fast path before the one-engine redesign (commit
 ``75dda81``, the last one with ``uvms.fast`` as the only compiled code): ``FastController.step(q)``
 and ``simulate_fast(mission)``. B runs from a ``git worktree`` of that commit, made in a
-temporary folder by this script (and removed at the end). Each side runs in its own
-subprocess with its own numba cache folder; the subprocesses alternate A, B, A, B, ... in the
-same run, each measuring every case (medians of timeit batches), so that a change of load hits
-both sides alike; the table gives the median over the rounds and the median of the per-round
-ratios A / B.
+temporary folder by this script (and removed at the end).
+
+Each side runs in one long-lived subprocess with its own numba cache folder, which times a
+batch of calls when asked and otherwise waits on its stdin. The pairs are interleaved finely:
+for every round and case, one batch of A and one of B of the same number of calls (about
+20 ms of control steps, 60 ms of missions), the order alternating, so the two batches of a
+pair are a fraction of a second apart. On a shared machine whose speed changes from one
+second to the next, that is what lets the per-pair ratio A / B cancel the change; the table
+gives the median of the batch times and the median (and quartiles) of the per-pair ratios,
+of wall time and of process CPU time.
 
 Also the first-call times of each side: the cold compile (an empty ``NUMBA_CACHE_DIR``) and
 the cache load (a fresh process on the filled cache), and, for A, where the cold compile goes
@@ -44,36 +49,23 @@ METHODS = ("paper", "augmented", "classical")
 #: Tolerance of the issue's "no slowdown" (within 10 %).
 SLOWDOWN_TOLERANCE = 1.10
 
-#: The timing worker; run as ``python -c WORKER side repeats`` with the side's src first on the
-#: path. Prints one JSON line: ``{case: median seconds per call}``.
+#: The timing worker, one per side for the whole run: ``python -c WORKER side`` with the side's
+#: src first on the path. It prints ``{"ready": [cases]}``, then answers each line it reads:
+#: ``"calibrate CASE"`` with the seconds of one call (over about 50 ms of calls), ``"run CASE
+#: N"`` with the wall and process-CPU seconds per call of N calls in a row, ``"quit"`` ends it.
+#: Between requests it blocks on its stdin: the side that is not timing uses no CPU.
 WORKER = r"""
-import json, sys, timeit, warnings
+import json, sys, time
 import numpy as np
-side, repeats = sys.argv[1], int(sys.argv[2])
+side = sys.argv[1]
 from uvms import load_mission
-
-def med(fn, target_s, repeats):
-    fn()
-    t1 = timeit.timeit(fn, number=1)
-    number = max(1, int(target_s / max(t1, 1e-7)))
-    return float(np.median(timeit.repeat(fn, number=number, repeat=repeats)) / number)
-
-def cpu(fn, target_s):
-    # process CPU time per call over about target_s of calls (not counting waits for a core)
-    import time
-    t1 = timeit.timeit(fn, number=1)
-    number = max(3, int(target_s / max(t1, 1e-7)))
-    t0 = time.process_time()
-    for _ in range(number):
-        fn()
-    return (time.process_time() - t0) / number
 
 mission = load_mission("paper-grasp")
 q = np.array(mission.q0, dtype=float)
 q[:3] = [0.5, 0.4, 0.2]
 q[6:] = np.radians([10.0, 30.0, -40.0, 5.0])
 tasks = [s.task for s in mission.tasks]
-out = {}
+cases = {}
 for method in %(methods)r:
     if side == "A":
         import uvms
@@ -81,22 +73,40 @@ for method in %(methods)r:
         ctrl = uvms.Controller(mission.robot, tasks, method, mission.damping, mission.weights)
         assert ctrl.backend == "numba"
         flat = NumbaController.from_mission(mission, method)
-        step = lambda c=ctrl: c.solve(q)
-        flat_step = lambda c=flat: c.step(q)
-        run = lambda m=method: uvms.simulate(mission, m)
+        cases[f"step_default/{method}"] = lambda c=ctrl: c.solve(q)
+        cases[f"step_flat/{method}"] = lambda c=flat: c.step(q)
+        cases[f"mission/{method}"] = lambda m=method: uvms.simulate(mission, m)
     else:
         from uvms.fast import FastController, simulate_fast
         fast = FastController.from_mission(mission, method)
-        step = flat_step = lambda c=fast: c.step(q)
-        run = lambda m=method: simulate_fast(mission, method=m)
-    out[f"step_default/{method}"] = med(step, 0.02, repeats)
-    out[f"step_flat/{method}"] = med(flat_step, 0.02, repeats)
-    out[f"mission/{method}"] = med(run, 0.0, repeats)
-    out[f"cpu:step_default/{method}"] = cpu(step, 0.1)
-    out[f"cpu:step_flat/{method}"] = cpu(flat_step, 0.1)
-    out[f"cpu:mission/{method}"] = cpu(run, 0.1)
-print(json.dumps(out))
+        cases[f"step_default/{method}"] = lambda c=fast: c.step(q)
+        cases[f"step_flat/{method}"] = lambda c=fast: c.step(q)
+        cases[f"mission/{method}"] = lambda m=method: simulate_fast(mission, method=m)
+for fn in cases.values():
+    fn()
+print(json.dumps({"ready": list(cases)}), flush=True)
+for line in sys.stdin:
+    words = line.split()
+    if not words or words[0] == "quit":
+        break
+    fn = cases[words[1]]
+    if words[0] == "calibrate":
+        calls, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < 0.05:
+            fn()
+            calls += 1
+        print(json.dumps({"call_s": (time.perf_counter() - t0) / calls}), flush=True)
+    else:
+        n = int(words[2])
+        c0, t0 = time.process_time(), time.perf_counter()
+        for _ in range(n):
+            fn()
+        t1, c1 = time.perf_counter(), time.process_time()
+        print(json.dumps({"wall": (t1 - t0) / n, "cpu": (c1 - c0) / n}), flush=True)
 """
+
+#: The length of one timed batch (each side times the same number of calls in a pair).
+BATCH_S = {"step_default": 0.02, "step_flat": 0.02, "mission": 0.06}
 
 #: First call: the warm-up of each side, timed in a fresh process (with the import), and for
 #: side A numba's compile events. Prints one JSON line.
@@ -159,6 +169,76 @@ def run_py(code: str, src: Path, cache: Path, *args: str) -> dict[str, Any]:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+class Side:
+    """One side's timing worker (:data:`WORKER`), alive for the whole A/B."""
+
+    def __init__(self, side: str, src: Path, cache: Path, log: Path) -> None:
+        env = {**os.environ, "PYTHONPATH": str(src), "NUMBA_CACHE_DIR": str(cache)}
+        self.name = side
+        self._err = log.open("w")
+        self._proc = subprocess.Popen(
+            [sys.executable, "-c", WORKER % {"methods": METHODS}, side],
+            env={**env, "MPLBACKEND": "Agg"},
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=self._err,
+            text=True,
+        )
+        self._log = log
+        self.cases: list[str] = self._read()["ready"]
+
+    def _read(self) -> dict[str, Any]:
+        assert self._proc.stdout is not None
+        line = self._proc.stdout.readline()
+        if not line:
+            self._err.flush()
+            tail = self._log.read_text()[-3000:]
+            raise RuntimeError(f"worker {self.name} ended:\n{tail}")
+        out: dict[str, Any] = json.loads(line)
+        return out
+
+    def ask(self, request: str) -> dict[str, Any]:
+        """Send one request line; return the worker's answer."""
+        assert self._proc.stdin is not None
+        self._proc.stdin.write(request + "\n")
+        self._proc.stdin.flush()
+        return self._read()
+
+    def close(self) -> None:
+        if self._proc.poll() is None and self._proc.stdin is not None:
+            try:
+                self._proc.stdin.write("quit\n")
+                self._proc.stdin.close()
+                self._proc.wait(timeout=30)
+            except (OSError, subprocess.TimeoutExpired):
+                self._proc.kill()
+        self._err.close()
+
+
+def interleaved(sides: dict[str, Side], rounds: int) -> dict[str, dict[str, list[float]]]:
+    """Time every case in ``rounds`` pairs of batches, A then B or B then A in turn.
+
+    Returns:
+        ``{side: {case: [seconds per call, one per round]}}`` and ``"cpu:" + case`` for the
+        process CPU time.
+    """
+    cases = sides["A"].cases
+    calls = {}
+    for case in cases:  # the same calls for both: the slower side's per-call time decides
+        call_s = max(side.ask(f"calibrate {case}")["call_s"] for side in sides.values())
+        calls[case] = max(1, round(BATCH_S[case.split("/")[0]] / call_s))
+    out: dict[str, dict[str, list[float]]] = {"A": {}, "B": {}}
+    for r in range(rounds):
+        for c, case in enumerate(cases):
+            for name in ("A", "B") if (r + c) % 2 == 0 else ("B", "A"):
+                res = sides[name].ask(f"run {case} {calls[case]}")
+                out[name].setdefault(case, []).append(res["wall"])
+                out[name].setdefault("cpu:" + case, []).append(res["cpu"])
+        if (r + 1) % 10 == 0 or r + 1 == rounds:
+            print(f"  round {r + 1}/{rounds} done")
+    return out
+
+
 def old_worktree(commit: str, folder: Path) -> Path:
     """``git worktree add --detach folder commit``; returns its ``src``."""
     subprocess.run(
@@ -176,8 +256,10 @@ def remove_worktree(folder: Path) -> None:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="3 rounds, fewer repeats")
-    parser.add_argument("--rounds", type=int, default=None, help="A/B rounds (default 7)")
+    parser.add_argument("--quick", action="store_true", help="11 rounds")
+    parser.add_argument(
+        "--rounds", type=int, default=None, help="A/B pairs of batches per case (default 61)"
+    )
     parser.add_argument("--old", default=OLD_COMMIT, help="the old commit (default 75dda81)")
     parser.add_argument(
         "--no-cold",
@@ -186,8 +268,7 @@ def main(argv: list[str] | None = None) -> None:
         "cold numbers of the last results file",
     )
     args = parser.parse_args(argv)
-    rounds = args.rounds or (3 if args.quick else 7)
-    repeats = 5 if args.quick else 15
+    rounds = args.rounds or (11 if args.quick else 61)
 
     info = machine()
     print("bench_ab: default path now (A) against uvms.fast at", args.old, "(B)")
@@ -223,15 +304,14 @@ def main(argv: list[str] | None = None) -> None:
             load = run_py(FIRST_CALL, srcs[side], caches[side], side)
             first.setdefault(side, {})["load"] = load
             print(f"  {side}: cache load {load['total_s']:.2f} s")
-        per_round: dict[str, dict[str, list[float]]] = {"A": {}, "B": {}}
-        for r in range(rounds):
-            for side in ("A", "B") if r % 2 == 0 else ("B", "A"):
-                res = run_py(
-                    WORKER % {"methods": METHODS}, srcs[side], caches[side], side, str(repeats)
-                )
-                for case, t in res.items():
-                    per_round[side].setdefault(case, []).append(t)
-            print(f"  round {r + 1}/{rounds} done")
+        sides: dict[str, Side] = {}
+        try:
+            for side in ("A", "B"):
+                sides[side] = Side(side, srcs[side], caches[side], tmp / f"worker-{side}.log")
+            per_round = interleaved(sides, rounds)
+        finally:
+            for worker in sides.values():
+                worker.close()
     finally:
         remove_worktree(old_tree)
         shutil.rmtree(tmp, ignore_errors=True)
@@ -270,8 +350,8 @@ def main(argv: list[str] | None = None) -> None:
                 "b": b_name,
                 "b_median": float(np.median(b)),
                 "ratio": ratio,
-                "ratio_min": float(np.min(a / b)),
-                "ratio_max": float(np.max(a / b)),
+                "ratio_q1": float(np.percentile(a / b, 25)),
+                "ratio_q3": float(np.percentile(a / b, 75)),
                 "cpu_ratio": cpu_ratio,
                 "verdict": verdict(ratio, cpu_ratio),
             }
@@ -313,9 +393,9 @@ def main(argv: list[str] | None = None) -> None:
                 column("a_median", "A median", ".2f"),
                 column("b", f"B: {args.old}"),
                 column("b_median", "B median", ".2f"),
-                column("ratio", "A / B (median of rounds)", ".3f"),
-                column("ratio_min", "min", ".3f"),
-                column("ratio_max", "max", ".3f"),
+                column("ratio", "A / B (median of pairs)", ".3f"),
+                column("ratio_q1", "1st quartile", ".3f"),
+                column("ratio_q3", "3rd quartile", ".3f"),
                 column("cpu_ratio", "A / B, CPU time", ".3f"),
                 column("verdict", "within 10 % (wall and CPU)"),
             ],
@@ -340,7 +420,11 @@ def main(argv: list[str] | None = None) -> None:
             kernel_rows,
         ),
     }
-    notes.append(f"{rounds} rounds A/B alternating, {repeats} timeit repeats per case and round")
+    notes.append(
+        f"{rounds} pairs of batches per case, A B and B A in turn, interleaved case by case "
+        f"(batches of about {BATCH_S['step_flat'] * 1e3:.0f} ms of steps, "
+        f"{BATCH_S['mission'] * 1e3:.0f} ms of missions)"
+    )
     for row in rows:
         print(
             f"  {row['case']}: A {row['a_median']:.2f} {row['unit']}, "
