@@ -1,0 +1,58 @@
+"""benchmarks/bench_ab.py pairs its batches fairly: the same calls on both sides, the order
+alternating, every case in every round (fake workers here; no benchmark runs)."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _bench_ab() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("bench_ab", ROOT / "benchmarks" / "bench_ab.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+class FakeSide:
+    """Answers like a timing worker; per-call times ``call_s[case]``; logs every request."""
+
+    def __init__(self, name: str, call_s: dict[str, float], log: list[tuple[str, str]]) -> None:
+        self.name = name
+        self.cases = list(call_s)
+        self._call_s = call_s
+        self._log = log
+
+    def ask(self, request: str) -> dict[str, Any]:
+        self._log.append((self.name, request))
+        words = request.split()
+        t = self._call_s[words[1]]
+        if words[0] == "calibrate":
+            return {"call_s": t}
+        return {"wall": t, "cpu": t / 2}
+
+
+def test_each_pair_times_the_same_calls_on_both_sides_in_alternating_order() -> None:
+    bench = _bench_ab()
+    log: list[tuple[str, str]] = []
+    a = {"step_flat/paper": 1e-5, "mission/paper": 0.01}
+    b = {"step_flat/paper": 2e-5, "mission/paper": 0.005}
+    sides = {"A": FakeSide("A", a, log), "B": FakeSide("B", b, log)}
+    out = bench.interleaved(sides, rounds=4)
+    runs = [(side, req) for side, req in log if req.startswith("run ")]
+    assert len(runs) == 2 * 2 * 4  # two sides, two cases, four rounds
+    pairs = [runs[i : i + 2] for i in range(0, len(runs), 2)]
+    orders = [tuple(side for side, _ in pair) for pair in pairs]
+    # round r, case c: A first when r + c is even
+    assert orders == [("A", "B"), ("B", "A"), ("B", "A"), ("A", "B")] * 2
+    for (_, req1), (_, req2) in pairs:
+        assert req1 == req2  # the same case and the same number of calls
+    # the slower side's calibration sets the calls: 20 ms of B's steps, 60 ms of A's missions
+    assert {req for _, req in runs} == {"run step_flat/paper 1000", "run mission/paper 6"}
+    assert out["A"]["step_flat/paper"] == [1e-5] * 4
+    assert out["B"]["cpu:mission/paper"] == [0.0025] * 4
