@@ -13,8 +13,9 @@ for every round and case, one batch of A and one of B of the same number of call
 20 ms of control steps, 60 ms of missions), the order alternating, so the two batches of a
 pair are a fraction of a second apart. On a shared machine whose speed changes from one
 second to the next, that is what lets the per-pair ratio A / B cancel the change; the table
-gives the median of the batch times and the median (and quartiles) of the per-pair ratios,
-of wall time and of process CPU time.
+gives the median of the batch times and the median of the per-pair ratios, with its 95 %
+confidence interval (distribution-free, from order statistics), of wall time and of process
+CPU time.
 
 Also the first-call times of each side: the cold compile (an empty ``NUMBA_CACHE_DIR``) and
 the cache load (a fresh process on the filled cache), and, for A, where the cold compile goes
@@ -29,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import shutil
 import signal
@@ -150,6 +152,31 @@ def verdict(wall_ratio: float, cpu_ratio: float) -> str:
     wall and CPU medians disagree: the machine's load is larger than the effect)."""
     ok = [r <= SLOWDOWN_TOLERANCE for r in (wall_ratio, cpu_ratio)]
     return "no slowdown" if all(ok) else "SLOWER" if not any(ok) else "unresolved"
+
+
+def median_interval(samples: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """Distribution-free confidence interval of the median of ``samples``.
+
+    The order statistics ``[x_(l), x_(n+1-l)]`` (1-based, sorted) hold the true median with
+    probability ``P(l <= B <= n - l)``, ``B ~ Binomial(n, 1/2)``, whatever the distribution;
+    ``l`` is the largest index whose coverage is at least ``level``. With five samples or
+    fewer no ``l`` reaches 0.95 and the whole range is returned.
+
+    Args:
+        samples: The per-pair ratios, shape ``(n,)``, ``n >= 1``.
+        level: The coverage wanted, in (0, 1).
+
+    Returns:
+        ``(low, high)``.
+    """
+    x = np.sort(np.asarray(samples, dtype=float))
+    n = x.size
+    pmf = [math.comb(n, k) / 2.0**n for k in range(n + 1)]
+    best = 1
+    for low in range(1, n // 2 + 1):
+        if sum(pmf[low : n - low + 1]) >= level:
+            best = low
+    return float(x[best - 1]), float(x[n - best])
 
 
 def run_py(code: str, src: Path, cache: Path, *args: str) -> dict[str, Any]:
@@ -336,6 +363,7 @@ def main(argv: list[str] | None = None) -> None:
         a = np.array(per_round["A"][case]) * scale
         b = np.array(per_round["B"][case]) * scale
         ratio = float(np.median(a / b))
+        low, high = median_interval(a / b)
         cpu_ratio = float(
             np.median(
                 np.array(per_round["A"]["cpu:" + case]) / np.array(per_round["B"]["cpu:" + case])
@@ -350,8 +378,8 @@ def main(argv: list[str] | None = None) -> None:
                 "b": b_name,
                 "b_median": float(np.median(b)),
                 "ratio": ratio,
-                "ratio_q1": float(np.percentile(a / b, 25)),
-                "ratio_q3": float(np.percentile(a / b, 75)),
+                "ratio_low": low,
+                "ratio_high": high,
                 "cpu_ratio": cpu_ratio,
                 "verdict": verdict(ratio, cpu_ratio),
             }
@@ -394,8 +422,8 @@ def main(argv: list[str] | None = None) -> None:
                 column("b", f"B: {args.old}"),
                 column("b_median", "B median", ".2f"),
                 column("ratio", "A / B (median of pairs)", ".3f"),
-                column("ratio_q1", "1st quartile", ".3f"),
-                column("ratio_q3", "3rd quartile", ".3f"),
+                column("ratio_low", "95 % interval of it, from", ".3f"),
+                column("ratio_high", "to", ".3f"),
                 column("cpu_ratio", "A / B, CPU time", ".3f"),
                 column("verdict", "within 10 % (wall and CPU)"),
             ],

@@ -8,6 +8,8 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -56,3 +58,13 @@ def test_each_pair_times_the_same_calls_on_both_sides_in_alternating_order() -> 
     assert {req for _, req in runs} == {"run step_flat/paper 1000", "run mission/paper 6"}
     assert out["A"]["step_flat/paper"] == [1e-5] * 4
     assert out["B"]["cpu:mission/paper"] == [0.0025] * 4
+
+
+def test_median_interval_takes_the_binomial_order_statistics_with_95_percent_coverage() -> None:
+    bench = _bench_ab()
+    # n = 11: P(2 <= B <= 9) = 0.988 >= 0.95 and P(3 <= B <= 8) = 0.935 < 0.95, so l = 2
+    assert bench.median_interval(np.arange(11.0)[::-1]) == (1.0, 9.0)
+    # n = 61: l = 23 (coverage 0.960; l = 24 gives 0.928), the 23rd and 39th smallest
+    assert bench.median_interval(np.arange(61.0)) == (22.0, 38.0)
+    # five samples cannot reach 0.95 (the full range covers 1 - 2 / 32): the whole range
+    assert bench.median_interval(np.array([3.0, 1.0, 2.0, 5.0, 4.0])) == (1.0, 5.0)
