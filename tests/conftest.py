@@ -14,12 +14,14 @@ from __future__ import annotations
 import contextlib
 import errno
 import http.server
+import importlib.util
 import os
 import subprocess
 import sys
 import uuid
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import pytest
@@ -260,6 +262,22 @@ def service() -> Iterator[Callable[[str], _Service]]:
 
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def load_script() -> Callable[[str], ModuleType]:
+    """``load_script("benchmarks/bench_ab.py")``: a repository script (path relative to the
+    repository) imported as a module in this process, without running its ``main``."""
+
+    def load(script: str) -> ModuleType:
+        path = ROOT / script
+        spec = importlib.util.spec_from_file_location(path.stem, path)
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+
+    return load
 
 
 @pytest.fixture(scope="session")

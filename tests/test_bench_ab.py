@@ -3,22 +3,17 @@ alternating, every case in every round (fake workers here; no benchmark runs).""
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
+from collections.abc import Callable
 from types import ModuleType
 from typing import Any
 
 import numpy as np
+import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
 
-
-def _bench_ab() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("bench_ab", ROOT / "benchmarks" / "bench_ab.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+@pytest.fixture(scope="module")
+def bench(load_script: Callable[[str], ModuleType]) -> ModuleType:
+    return load_script("benchmarks/bench_ab.py")
 
 
 class FakeSide:
@@ -39,8 +34,9 @@ class FakeSide:
         return {"wall": t, "cpu": t / 2}
 
 
-def test_each_pair_times_the_same_calls_on_both_sides_in_alternating_order() -> None:
-    bench = _bench_ab()
+def test_each_pair_times_the_same_calls_on_both_sides_in_alternating_order(
+    bench: ModuleType,
+) -> None:
     log: list[tuple[str, str]] = []
     a = {"step_flat/paper": 1e-5, "mission/paper": 0.01}
     b = {"step_flat/paper": 2e-5, "mission/paper": 0.005}
@@ -60,8 +56,9 @@ def test_each_pair_times_the_same_calls_on_both_sides_in_alternating_order() -> 
     assert out["B"]["cpu:mission/paper"] == [0.0025] * 4
 
 
-def test_median_interval_takes_the_binomial_order_statistics_with_95_percent_coverage() -> None:
-    bench = _bench_ab()
+def test_median_interval_takes_the_binomial_order_statistics_with_95_percent_coverage(
+    bench: ModuleType,
+) -> None:
     # n = 11: P(2 <= B <= 9) = 0.988 >= 0.95 and P(3 <= B <= 8) = 0.935 < 0.95, so l = 2
     assert bench.median_interval(np.arange(11.0)[::-1]) == (1.0, 9.0)
     # n = 61: l = 23 (coverage 0.960; l = 24 gives 0.928), the 23rd and 39th smallest

@@ -5,28 +5,22 @@ No benchmark runs here: the results files are the committed output of the script
 
 from __future__ import annotations
 
-import importlib.util
 import json
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+
+@pytest.fixture(scope="module")
+def tables(load_script: Callable[[str], ModuleType]) -> ModuleType:
+    return load_script("benchmarks/tables.py")
 
 
-def _tables() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("bench_tables", ROOT / "benchmarks" / "tables.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-tables = _tables()
-
-
-def test_committed_benchmarks_doc_equals_the_rendering_of_the_committed_results() -> None:
+def test_committed_benchmarks_doc_equals_the_rendering_of_the_committed_results(
+    tables: ModuleType,
+) -> None:
     results = tables.load_results()
     for doc in tables.DOCS:
         text = doc.read_text()
@@ -35,13 +29,13 @@ def test_committed_benchmarks_doc_equals_the_rendering_of_the_committed_results(
         )
 
 
-def test_every_results_file_is_rendered_somewhere_in_the_docs() -> None:
+def test_every_results_file_is_rendered_somewhere_in_the_docs(tables: ModuleType) -> None:
     text = "".join(doc.read_text() for doc in tables.DOCS)
     for name in tables.load_results():
         assert f"<!-- table:{name}." in text, f"benchmarks/results/{name}.json is not in the docs"
 
 
-def test_every_results_file_records_its_command_machine_and_load() -> None:
+def test_every_results_file_records_its_command_machine_and_load(tables: ModuleType) -> None:
     for name, res in tables.load_results().items():
         assert res["command"].startswith(f".venv/bin/python benchmarks/{name}.py"), name
         for key in ("cpu", "nproc", "load_average_start", "load_average_end", "commit"):
@@ -49,7 +43,7 @@ def test_every_results_file_records_its_command_machine_and_load() -> None:
         assert res["tables"], name
 
 
-def test_render_text_replaces_only_the_marked_block(tmp_path: Path) -> None:
+def test_render_text_replaces_only_the_marked_block(tables: ModuleType, tmp_path: Path) -> None:
     res = {
         "x": {
             "command": "c",
@@ -73,7 +67,7 @@ def test_render_text_replaces_only_the_marked_block(tmp_path: Path) -> None:
     )
 
 
-def test_a_marker_naming_a_missing_table_is_an_error_naming_it() -> None:
+def test_a_marker_naming_a_missing_table_is_an_error_naming_it(tables: ModuleType) -> None:
     res = {"x": {"tables": {"t": {"columns": [], "rows": []}}}}
     with pytest.raises(tables.TableError, match=r"table:x.nope.*has no table 'nope'"):
         tables.render_text("<!-- table:x.nope -->\n<!-- /table:x.nope -->", res)
@@ -81,7 +75,9 @@ def test_a_marker_naming_a_missing_table_is_an_error_naming_it() -> None:
         tables.render_text("<!-- table:y.t -->\n<!-- /table:y.t -->", res)
 
 
-def test_check_mode_exits_1_on_drift(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_check_mode_exits_1_on_drift(
+    tables: ModuleType, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     folder = tmp_path / "results"
     folder.mkdir()
     (folder / "x.json").write_text(

@@ -4,23 +4,17 @@ docs/data/limits.json, and that JSON covers what the doc claims (every method, >
 from __future__ import annotations
 
 import copy
-import importlib.util
 import json
 from collections.abc import Callable
-from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[2]
-SCRIPT = ROOT / "tools" / "limits" / "measure.py"
+import pytest
 
 
-def _module() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("limits_measure", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+@pytest.fixture(scope="module")
+def measure(load_script: Callable[[str], ModuleType]) -> ModuleType:
+    return load_script("tools/limits/measure.py")
 
 
 def test_committed_tables_are_the_rendering_of_the_committed_json(
@@ -30,8 +24,9 @@ def test_committed_tables_are_the_rendering_of_the_committed_json(
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
-def test_the_json_covers_every_method_mission_and_at_least_500_campaign_runs() -> None:
-    measure = _module()
+def test_the_json_covers_every_method_mission_and_at_least_500_campaign_runs(
+    measure: ModuleType,
+) -> None:
     data = json.loads(measure.DATA.read_text())
     assert tuple(data["missions"]) == measure.MISSIONS
     for methods in (*data["missions"].values(), data["smoothness"].get("seabed-approach")):
@@ -44,8 +39,7 @@ def test_the_json_covers_every_method_mission_and_at_least_500_campaign_runs() -
     assert data["command"].startswith("nice -n 10 python tools/limits/measure.py")
 
 
-def test_rendering_changes_with_the_numbers() -> None:
-    measure = _module()
+def test_rendering_changes_with_the_numbers(measure: ModuleType) -> None:
     data = json.loads(measure.DATA.read_text())
     changed = copy.deepcopy(data)
     changed["campaign"]["methods"]["icat"]["joint_violated"] = 12345
