@@ -179,17 +179,25 @@ def median_interval(samples: np.ndarray, level: float = 0.95) -> tuple[float, fl
     return float(x[best - 1]), float(x[n - best])
 
 
-def run_py(code: str, src: Path, cache: Path, *args: str) -> dict[str, Any]:
-    """Run ``code`` in a fresh interpreter with ``src`` first on the path and its own numba
-    cache folder; return the JSON of its last output line."""
-    env = {
+def side_env(src: Path, cache: Path) -> dict[str, str]:
+    """The environment of a side's subprocess: ``src`` first on the path, its own numba cache
+    folder, no display."""
+    return {
         **os.environ,
         "PYTHONPATH": str(src),
         "NUMBA_CACHE_DIR": str(cache),
         "MPLBACKEND": "Agg",
     }
+
+
+def run_py(code: str, src: Path, cache: Path, *args: str) -> dict[str, Any]:
+    """Run ``code`` in a fresh interpreter with :func:`side_env`; return the JSON of its last
+    output line."""
     proc = subprocess.run(
-        [sys.executable, "-c", code, *args], env=env, capture_output=True, text=True
+        [sys.executable, "-c", code, *args],
+        env=side_env(src, cache),
+        capture_output=True,
+        text=True,
     )
     if proc.returncode != 0:
         raise RuntimeError(f"worker failed ({src}):\n{proc.stderr[-3000:]}")
@@ -200,12 +208,11 @@ class Side:
     """One side's timing worker (:data:`WORKER`), alive for the whole A/B."""
 
     def __init__(self, side: str, src: Path, cache: Path, log: Path) -> None:
-        env = {**os.environ, "PYTHONPATH": str(src), "NUMBA_CACHE_DIR": str(cache)}
         self.name = side
         self._err = log.open("w")
         self._proc = subprocess.Popen(
             [sys.executable, "-c", WORKER % {"methods": METHODS}, side],
-            env={**env, "MPLBACKEND": "Agg"},
+            env=side_env(src, cache),
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=self._err,

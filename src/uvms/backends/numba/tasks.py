@@ -187,7 +187,7 @@ def task_error(i, sigma_d, sigma, Rg, ip, scratch, out, shift):  # type: ignore[
 
     Inlined into its callers (numba's ``inline="always"``): called for every task of every
     step, twice in a mission (the solve and the log row), the call itself cost about 3 % of a
-    mission (``tools/loop_ab.py``)."""
+    mission (docs/benchmarks.md, the A/B section)."""
     o_tgrp = ip[IS + I_TASK_GRP]
     o_grow = ip[IS + I_GRP_ROW]
     for gi in range(ip[o_tgrp + i], ip[o_tgrp + i + 1]):
