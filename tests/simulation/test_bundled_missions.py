@@ -56,8 +56,8 @@ def test_limit_mission_runs_to_the_same_log_on_both_backends(name: str) -> None:
         assert abs(fast.summary["min_margin"][task] - value) <= LOG_TOL, task
 
 
-#: The tasks a method leaves unmet on a mission (``task_met`` false); every other pair meets
-#: every task. Under the strict hierarchy of "hqp", paper-grasp-limits keeps the grasper at the
+#: The tasks a method leaves unmet on a mission (``tasks.<name>.met`` false); every other
+#: pair meets every task and holds every limit. Under the strict hierarchy of "hqp", paper-grasp-limits keeps the grasper at the
 #: object inside every limit but cannot also bring pitch to 0 and the arm to its pre-grasp
 #: pose: the pitch limit and the joint limits above them leave no room (the mission file).
 UNMET: dict[tuple[str, str], set[str]] = {
@@ -70,8 +70,9 @@ UNMET: dict[tuple[str, str], set[str]] = {
 def test_limit_mission_reaches_the_object_inside_every_limit(name: str, method: str) -> None:
     result = run(name, None if method == "default" else method)
     s = result.summary
-    unmet = {task for task, met in s["task_met"].items() if not met}
+    unmet = {task for task, record in s["tasks"].items() if not record["met"]}
     assert unmet == UNMET.get((name, method), set()), s["failure_reason"]
+    assert all(record["held"] for record in s["limits"].values()), s["failure_reason"]
     assert s["position_settle_time_s"] is not None, s["failure_reason"]
     assert s["final_grasper_error_m"] < 1e-3
     margins = s["min_margin"]

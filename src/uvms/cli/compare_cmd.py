@@ -25,6 +25,9 @@ from uvms.io.atomic import OutputFolder
 from uvms.simulation.mission import LONG_MISSION_STEPS, MODELS, load_mission
 from uvms.simulation.result import Result
 from uvms.simulation.simulate import simulate
+from uvms.simulation.summary import outcome
+
+__all__ = ["compare", "comparison_columns", "comparison_rows", "markdown_table", "outcome"]
 
 COLUMNS: tuple[tuple[str, str], ...] = (
     ("method", "method"),
@@ -40,26 +43,16 @@ COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
-def outcome(summary: dict[str, Any]) -> str:
-    """A run's outcome in words: ``"success"``, ``"stopped at t = ... s: <reason>"`` for a run
-    that ended early, or ``"failed: <reason>"``."""
-    reason = summary.get("failure_reason")
-    stopped = summary.get("aborted_at_s")
-    if stopped is not None:
-        return f"stopped at t = {stopped:.4g} s: {reason}"
-    if summary.get("success"):
-        return "success"
-    return f"failed: {reason}"
-
-
 def margin_columns(results: dict[str, Result]) -> tuple[tuple[str, str], ...]:
-    """One column per inequality task: its smallest margin over the run (``min_margin``)."""
-    names: list[str] = []
+    """One column per limit (inequality task): its smallest margin over the run, in its file
+    unit (the summary's ``limits.<task>.min_margin``)."""
+    titles: dict[str, str] = {}
     for result in results.values():
-        for name in result.summary.get("min_margin") or {}:
-            if name not in names:
-                names.append(name)
-    return tuple((f"min_margin.{name}", f"min margin {name}") for name in names)
+        for name, record in (result.summary.get("limits") or {}).items():
+            units = sorted(set(record.get("unit") or []))
+            shown = "m^3" if units == ["m3"] else ",".join(units)
+            titles.setdefault(name, f"min margin {name} ({shown})")
+    return tuple((f"min_margin.{name}", title) for name, title in titles.items())
 
 
 #: The columns of ``--model``: the run's model first, the dynamic model's numbers last.
@@ -72,12 +65,22 @@ MODEL_COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
+#: Columns kept even when no summary has their key.
+_ALWAYS = ("method", "model", "outcome", "wall_time_s")
+
+
 def comparison_columns(
     results: dict[str, Result], base: tuple[tuple[str, str], ...] = COLUMNS
 ) -> tuple[tuple[str, str], ...]:
-    """The columns of the comparison: ``base`` (:data:`COLUMNS` or :data:`MODEL_COLUMNS`),
-    then one margin column per inequality task."""
-    return base + margin_columns(results)
+    """The columns of the comparison: those of ``base`` (:data:`COLUMNS` or
+    :data:`MODEL_COLUMNS`) that some run's summary has (a mission without a heading task has
+    no yaw settle column), then one margin column per limit."""
+    summaries = [r.summary for r in results.values()]
+    present = {k for s in summaries for k in s} | {"max_final_joint_error_deg"}
+    if all(s.get("final_joint_error_deg") is None for s in summaries):
+        present.discard("max_final_joint_error_deg")
+    kept = tuple(c for c in base if c[0] in _ALWAYS or c[0] in present)
+    return kept + margin_columns(results)
 
 
 def comparison_rows(
@@ -95,9 +98,9 @@ def comparison_rows(
         row[first] = label
         row["outcome"] = outcome(s)
         row["max_final_joint_error_deg"] = None if joint is None else float(np.max(np.abs(joint)))
-        min_margin = s.get("min_margin") or {}
+        limits = s.get("limits") or {}
         for key, _ in margins:
-            row[key] = min_margin.get(key.removeprefix("min_margin."))
+            row[key] = (limits.get(key.removeprefix("min_margin.")) or {}).get("min_margin")
         rows.append(row)
     return rows
 

@@ -52,6 +52,7 @@ from uvms.errors import (
     UvmsWarning,
     describe_os_error,
 )
+from uvms.simulation.campaign_stats import PAPER_KEYS, csv_columns, csv_row, outcome_stats, stats
 from uvms.simulation.mission import Mission, mission_from_dict
 from uvms.simulation.result import output_writer
 from uvms.simulation.simulate import simulate
@@ -83,17 +84,10 @@ STREAMS: dict[str, int] = {
     "gains": 100,
 }
 
-#: Summary entries copied into ``runs.csv`` (``wall_time_s`` is left out: it is not
-#: reproducible).
-CSV_SUMMARY_KEYS: tuple[str, ...] = (
-    "final_grasper_error_m",
-    "position_settle_time_s",
-    "yaw_settle_time_s",
-    "max_abs_roll_deg",
-    "max_abs_pitch_deg",
-    "max_zeta_norm",
-    "min_saturation_scale",
-)
+#: The paper's summary entries ``runs.csv`` carries when the runs have them (``wall_time_s``
+#: is left out: it is not reproducible); the per-task and per-limit columns follow
+#: (:func:`uvms.simulation.campaign_stats.csv_columns`).
+CSV_SUMMARY_KEYS: tuple[str, ...] = PAPER_KEYS
 
 #: Seconds to wait for a Dask scheduler (and for its first worker) before giving up.
 CONNECT_TIMEOUT_S = 10.0
@@ -364,20 +358,6 @@ def _verdict(
     return True, None
 
 
-def _stats(values: Sequence[float]) -> dict[str, float | None]:
-    if not values:
-        return {"min": None, "p10": None, "median": None, "p90": None, "max": None}
-    a = np.asarray(values, dtype=float)
-    p10, median, p90 = np.percentile(a, [10.0, 50.0, 90.0])
-    return {
-        "min": float(a.min()),
-        "p10": float(p10),
-        "median": float(median),
-        "p90": float(p90),
-        "max": float(a.max()),
-    }
-
-
 @dataclass(frozen=True)
 class CampaignResult:
     """What :func:`run_campaign` returns.
@@ -424,27 +404,26 @@ class CampaignResult:
     def aggregate(self) -> dict[str, Any]:
         """The content of ``aggregate.json`` (docs/campaigns.md lists its keys)."""
         ran = [r for r in self.runs if r.summary is not None]
+        keys = [k for k in _SETTLE_KEYS if any(r.summary and k in r.summary for r in ran)]
         settle: dict[str, Any] = {}
-        for key in _SETTLE_KEYS:
+        for key in keys:
             values = [float(r.value(key)) for r in ran if r.value(key) is not None]
             settle[key] = {
                 "settled": len(values),
                 "never_settled": len(ran) - len(values),
-                **_stats(values),
+                **stats(values),
             }
-        errors = [float(r.value("final_grasper_error_m")) for r in ran]
-        worst_error = sorted(ran, key=lambda r: (-float(r.value("final_grasper_error_m")), r.index))
-        worst: dict[str, Any] = {
-            "final_grasper_error_m": [
-                {
-                    "index": r.index,
-                    "final_grasper_error_m": r.value("final_grasper_error_m"),
-                    "params": r.params,
-                }
+        error_key = "final_grasper_error_m"
+        with_error = [r for r in ran if _finite(r.value(error_key))]
+        errors = [float(r.value(error_key)) for r in with_error]
+        worst: dict[str, Any] = {}
+        if any(r.summary and error_key in r.summary for r in ran):
+            worst_error = sorted(with_error, key=lambda r: (-float(r.value(error_key)), r.index))
+            worst[error_key] = [
+                {"index": r.index, error_key: r.value(error_key), "params": r.params}
                 for r in worst_error[:_N_WORST]
             ]
-        }
-        for key in _SETTLE_KEYS:
+        for key in keys:
             slowest = sorted(ran, key=lambda r: (-_settle_or_inf(r.value(key)), r.index))
             worst[key] = [
                 {"index": r.index, key: r.value(key), "params": r.params}
@@ -467,7 +446,8 @@ class CampaignResult:
             "success_rate": self.success_rate,
             "success_settle_time_s": self.spec.success_settle_time_s,
             "settle_time_s": settle,
-            "final_grasper_error_m": _stats(errors),
+            "final_grasper_error_m": stats(errors) if error_key in worst else None,
+            **outcome_stats(self.runs),
             "worst": worst,
             "error_messages": {str(r.index): r.error for r in self.runs if r.error is not None},
             "wall_time_s": self.wall_time_s,
@@ -476,16 +456,18 @@ class CampaignResult:
     def csv_text(self) -> str:
         """The content of ``runs.csv``: one row per run, identical for identical seeds.
 
-        Columns: ``index, status, success``, the sampled parameters, :data:`CSV_SUMMARY_KEYS`,
-        ``reason``. Floats are written in full (shortest round-trip) precision; ``null`` is
-        an empty cell.
+        Columns: ``index, status, success``, the sampled parameters, the summary columns
+        (:func:`uvms.simulation.campaign_stats.csv_columns`: the paper's keys the runs have,
+        then per task and per limit), ``reason``. Floats are written in full (shortest
+        round-trip) precision; ``null`` is an empty cell.
         """
         param_keys: list[str] = []
         for r in self.runs:
             param_keys += [k for k in r.params if k not in param_keys]
+        columns = csv_columns(self.runs)
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(["index", "status", "success", *param_keys, *CSV_SUMMARY_KEYS, "reason"])
+        writer.writerow(["index", "status", "success", *param_keys, *columns, "reason"])
         for r in self.runs:
             writer.writerow(
                 [
@@ -493,7 +475,7 @@ class CampaignResult:
                     r.status,
                     int(r.success),
                     *(_cell(r.params.get(k)) for k in param_keys),
-                    *(_cell(r.value(k)) for k in CSV_SUMMARY_KEYS),
+                    *(_cell(v) for v in csv_row(r.summary, columns)),
                     r.reason or "",
                 ]
             )
@@ -512,6 +494,10 @@ class CampaignResult:
             UnsupportedError: If no writer is registered.
         """
         return output_writer("campaign")(self, Path(directory))
+
+
+def _finite(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _settle_or_inf(value: Any) -> float:

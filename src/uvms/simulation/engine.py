@@ -52,6 +52,21 @@ def available_backends() -> list[str]:
     return sorted(_FACTORIES)
 
 
+def _check_wired(mission: Mission) -> None:
+    """Refuse what the mission loops do not run yet (named, never a silent static target).
+
+    Raises:
+        UnsupportedError: A task with a trajectory (``tasks[].trajectory``): its schema,
+            interpolation and summary metrics are in place, its evaluation in the loop is not.
+    """
+    for i, spec in enumerate(mission.tasks):
+        if getattr(spec, "trajectory", None) is not None:
+            raise UnsupportedError(
+                f"tasks[{i}].trajectory: the mission loop does not evaluate trajectories yet "
+                "(uvms.simulation.trajectory); give a target instead"
+            )
+
+
 def open_runner(mission: Mission, backend: str = "auto") -> Runner:
     """The runner of ``mission`` on ``backend`` (module docstring).
 
@@ -61,6 +76,7 @@ def open_runner(mission: Mission, backend: str = "auto") -> Runner:
             is not installed.
     """
     check_backend(backend)
+    _check_wired(mission)
     if backend == "numpy":
         return ReferenceRunner(mission)
     factory = _FACTORIES.get("numba")

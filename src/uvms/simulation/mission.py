@@ -66,7 +66,9 @@ from uvms.simulation.disturbances import (
 )
 from uvms.simulation.profiles import Profile
 from uvms.simulation.result import log_columns
-from uvms.tasks import TASK_TYPES, Task
+from uvms.simulation.success import SuccessSchema, SuccessSpec, success_from_schema
+from uvms.simulation.trajectory import Trajectory, TrajectorySchema, read_waypoints
+from uvms.tasks import TASK_TYPES, JointConfiguration, Task
 from uvms.tasks.file_keys import TaskContext
 
 __all__ = [
@@ -176,6 +178,8 @@ class _TaskSchema(StrictModel):
     # The largest final error that counts as met, in the file's units of each row (m, deg,
     # m^3): one number, or one per row; default uvms.simulation.summary.default_tolerance.
     tolerance: list[Tolerance] | None = None
+    # A time-varying target in place of target_m / target_deg (uvms.simulation.trajectory).
+    trajectory: TrajectorySchema | None = None
 
     @field_validator("tolerance", mode="before")
     @classmethod
@@ -325,7 +329,9 @@ class _MissionSchema(StrictModel):
     # Run a mission of more than LONG_MISSION_STEPS steps (as --allow-long does).
     allow_long: bool = False
     initial: _InitialSchema = _InitialSchema()
-    object: _ObjectSchema
+    # Optional: only the tasks that refer to it need it (target = "object", "face_object",
+    # camera_view, activation when = "near").
+    object: _ObjectSchema | None = None
     control: _ControlSchema = _ControlSchema()
     limits: _LimitsSchema = _LimitsSchema()
     tasks: list[_TaskSchema]
@@ -336,6 +342,9 @@ class _MissionSchema(StrictModel):
     success_tolerance_m: Annotated[Num, Field(gt=0.0, le=MAX_POSITION_M)] = 0.01
     # Optional current, sensor noise and faults (uvms.simulation.disturbances).
     disturbances: DisturbancesSchema | None = None
+    # What success is (uvms.simulation.success); default: every equality task met at the
+    # end, no limit violated at any time.
+    success: SuccessSchema | None = None
     # Ranges for `uvms campaign`, validated by uvms.simulation.campaign.
     campaign: dict[str, Any] | None = None
     # The simulation model: kinematic (default) or dynamic, its inner step and controller.
@@ -381,10 +390,15 @@ class TaskSpec:
     #: Per row of the task, the largest final error that counts as met, in the row's file unit
     #: (m, deg, m^3; :func:`uvms.simulation.summary.row_units`), or ``None`` for the defaults.
     tolerance: tuple[float, ...] | None = None
+    #: A time-varying target (:class:`uvms.simulation.trajectory.Trajectory`, SI units), or
+    #: ``None``: the task's own target.
+    trajectory: Trajectory | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.task, Task):
             raise InputError(f"task: expected a uvms task, got {type(self.task).__name__}")
+        if self.trajectory is not None:
+            _check_trajectory(self)
         if self.tolerance is not None:
             tol = as_vector(self.tolerance, "tolerance")
             if tol.shape[0] not in (1, self.task.dim) or not np.all(tol > 0):
@@ -394,6 +408,28 @@ class TaskSpec:
                 )
             full = np.broadcast_to(tol, (self.task.dim,))
             object.__setattr__(self, "tolerance", tuple(float(v) for v in full))
+
+
+def _check_trajectory(spec: TaskSpec) -> None:
+    """A trajectory fits its task: an equality of the same dimension whose reference is a
+    difference of values (not a geodesic), and not also following the object."""
+    task, traj = spec.task, spec.trajectory
+    if not isinstance(traj, Trajectory):
+        raise InputError(f"trajectory: expected a Trajectory, got {type(traj).__name__}")
+    if task.is_inequality:
+        raise InputError(f"trajectory: task {task.name!r} is an inequality (it has no target)")
+    if type(task).reference is not Task.reference:
+        raise InputError(
+            f"trajectory: task {task.name!r} ({task.type_name}) has a reference of its own (an "
+            "orientation: a geodesic); trajectories apply to tasks whose reference moves "
+            "along their values"
+        )
+    if traj.dim != task.dim:
+        raise InputError(
+            f"trajectory: expected points of {task.dim} values (task {task.name!r}), got {traj.dim}"
+        )
+    if spec.follows_object:
+        raise InputError(f"trajectory: task {task.name!r} follows the object; give one target")
 
 
 @dataclass(frozen=True, eq=False)
@@ -433,6 +469,11 @@ class Mission:
             ``dynamics.integration_step_s``); dynamic only.
         observer_time_constant: The time constant ``T`` (s) of the current observer
             (:mod:`uvms.simulation.observer`), or ``None`` (no estimate, no feed-forward).
+        has_object: Whether the mission has an object (``[object]``); without one,
+            ``object_position`` is a placeholder that no task refers to (checked) and the
+            summary, figures and replays leave the object out.
+        success: What success is (:class:`uvms.simulation.success.SuccessSpec`; default:
+            every equality task met at the end, no limit violated at any time).
     """
 
     name: str
@@ -459,6 +500,8 @@ class Mission:
     velocity_gains: VelocityGains | None = None
     integration_step: float | None = None
     observer_time_constant: float | None = None
+    has_object: bool = True
+    success: SuccessSpec = field(default_factory=SuccessSpec)
 
     def __post_init__(self) -> None:
         tau = self.observer_time_constant
@@ -517,6 +560,11 @@ class Mission:
         dupes = sorted({n for n in names if names.count(n) > 1})
         if dupes:
             raise InputError(f"tasks: duplicate task names {dupes}; give each a distinct 'name'")
+        if not isinstance(self.success, SuccessSpec):
+            raise InputError(f"success: expected a SuccessSpec, got {type(self.success).__name__}")
+        self.success.check([spec.task for spec in self.tasks], self.duration)
+        if not self.has_object:
+            _check_no_object(self)
         q0 = self.robot.check_q(self.q0, "q0")
         far = far_component(q0, "q0", MAX_POSITION_M, "m for the position, rad for the angles")
         if far is not None:  # the run would count as diverged from its first step
@@ -585,6 +633,27 @@ class Mission:
         raise InputError(f"model: expected 'kinematic' or 'dynamic', got {model!r}")
 
 
+def _check_no_object(mission: Mission) -> None:
+    """Nothing refers to the object of a mission without one."""
+    if mission.object_velocity is not None:
+        raise InputError("object_velocity: the mission has no object")
+    for i, spec in enumerate(mission.tasks):
+        why = _needs_object(spec)
+        if why is not None:
+            raise InputError(f"tasks[{i}]: {why}, and the mission has no object")
+
+
+def _needs_object(spec: TaskSpec) -> str | None:
+    """Why a task refers to the mission's object, or ``None``."""
+    if spec.follows_object:
+        return f"task {spec.task.name!r} targets the object"
+    if spec.activation.when == "near":
+        return f"task {spec.task.name!r} is assigned near the object (when = 'near')"
+    if spec.task.uses_object:
+        return f"task {spec.task.name!r} looks at the object"
+    return None
+
+
 def _check_method(method: str) -> None:
     if method not in METHODS:
         raise ControlError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
@@ -613,7 +682,9 @@ def _context(m: _MissionSchema, robot: Robot) -> TaskContext:
     obstacles = tuple(Sphere(np.array(o.centre_m), o.radius_m) for o in m.obstacles)
     return TaskContext(
         robot=robot,
-        object_in_world=frozen(np.array(m.object.position_m, dtype=float)),
+        object_in_world=None
+        if m.object is None
+        else frozen(np.array(m.object.position_m, dtype=float)),
         start_in_world=frozen(np.array(m.initial.position_m, dtype=float)),
         seabed=seabed,
         obstacles=obstacles,
@@ -621,12 +692,21 @@ def _context(m: _MissionSchema, robot: Robot) -> TaskContext:
 
 
 def _task_from(
-    spec: _TaskSchema, index: int, m: _MissionSchema, context: TaskContext, path: str | None
+    spec: _TaskSchema,
+    index: int,
+    m: _MissionSchema,
+    context: TaskContext,
+    path: str | None,
+    tolerance_override: list[float] | None = None,
 ) -> TaskSpec:
-    """One task entry: the common keys here, the type's own by its schema and ``from_file``."""
+    """One task entry: the common keys here, the type's own by its schema and ``from_file``
+    (``tolerance_override``: its tolerance from the ``[success]`` table)."""
     key = f"tasks[{index}]"
     cls = TASK_TYPES[spec.type]
     own = dict(spec.model_extra or {})
+    waypoints = None
+    if spec.trajectory is not None:
+        own, *waypoints = _waypoints(cls, own, spec.trajectory, path, key)
     try:
         keys = validate(cls.file_keys, own, None)
         task = cls.from_file(keys, context, k1=spec.k1, k2=spec.k2, name=spec.name)
@@ -661,7 +741,18 @@ def _task_from(
             f"loop of task {task.name!r} is unstable (its error grows by |1 - k2 dt| per "
             f"step); use k2 < {2.0 / m.dt_s:.3g} 1/s or a smaller dt_s",
         )
-    tolerance = spec.tolerance
+    if m.object is None and (activation.when == "near" or task.uses_object):
+        sub = ".activation.when" if activation.when == "near" else ".type"
+        raise ConfigError(
+            f"task {task.name!r} {'is assigned near' if sub != '.type' else 'looks at'} the "
+            "object, and the mission has no [object] table",
+            key=key + sub,
+        )
+    trajectory = None
+    if waypoints is not None:
+        times, points = waypoints
+        trajectory = _trajectory_of(task, times, points, context.robot, key + ".trajectory")
+    tolerance = spec.tolerance if tolerance_override is None else tolerance_override
     try:
         return TaskSpec(
             task=task,
@@ -669,9 +760,98 @@ def _task_from(
             activation=activation,
             follows_object=keys.follows_object,
             tolerance=None if tolerance is None else tuple(tolerance),
+            trajectory=trajectory,
         )
     except InputError as exc:
+        if str(exc).startswith("trajectory: "):
+            raise ConfigError(
+                str(exc).removeprefix("trajectory: "), key=key + ".trajectory"
+            ) from None
         raise ConfigError(str(exc).removeprefix("tolerance: "), key=key + ".tolerance") from None
+
+
+# --------------------------------------------------------------------------- trajectories
+
+
+#: The target keys a trajectory stands in for.
+_TARGET_KEYS = (
+    "target",
+    "target_m",
+    "target_deg",
+    "lower_m",
+    "upper_m",
+    "buffer_m",
+    "lower_deg",
+    "upper_deg",
+    "buffer_deg",
+)
+
+
+def _waypoints(
+    cls: type[Task], own: dict[str, Any], schema: TrajectorySchema, path: str | None, key: str
+) -> tuple[dict[str, Any], list[float], list[list[float]]]:
+    """The entry's own keys with the trajectory's last point as the target (the task is built
+    as the equality it is at the end of its trajectory), and the waypoints (file units)."""
+    given = [k for k in _TARGET_KEYS if k in own]
+    if given:
+        raise ConfigError(
+            f"give trajectory or {given[0]}, not both (the trajectory is the target)",
+            key=f"{key}.{given[0]}",
+        )
+    fields = cls.file_keys.model_fields
+    units = [k for k in ("target_m", "target_deg") if k in fields]
+    if not units:
+        raise ConfigError(
+            f"a {cls.type_name} task has no target for a trajectory to replace",
+            key=f"{key}.trajectory",
+        )
+    times, points = read_waypoints(schema, path, f"{key}.trajectory")
+    last = points[-1] if points else []
+    if len(units) == 2:  # a pose: 3 positions (m), then 3 angles (deg)
+        return {**own, "target_m": last[:3], "target_deg": last[3:]}, times, points
+    return {**own, units[0]: last}, times, points
+
+
+def _trajectory_of(
+    task: Task, times: list[float], points: list[list[float]], robot: Robot, key: str
+) -> Trajectory:
+    """The trajectory of a task entry in SI units (its points checked as its target is)."""
+    from uvms.simulation.summary import row_units
+
+    degrees = np.array(row_units(task)) == "deg"
+    try:
+        values = np.array(points, dtype=np.float64).reshape(len(points), task.dim)
+    except ValueError:
+        sizes = sorted({len(p) for p in points})
+        raise ConfigError(
+            f"expected {task.dim} values per point (task {task.name!r}), got {sizes}", key=key
+        ) from None
+    if isinstance(task, JointConfiguration):
+        for k, point in enumerate(np.radians(values)):
+            outside = robot.outside_range(point)
+            if outside:
+                raise ConfigError(
+                    f"point {k} is outside the joint range of robot {robot.name}: {outside}",
+                    key=key,
+                )
+    elif np.any(np.abs(values[:, degrees]) > MAX_ANGLE_DEG):
+        raise ConfigError(f"expected angles within +-{MAX_ANGLE_DEG:g} deg", key=key)
+    try:
+        return Trajectory(np.array(times), np.where(degrees, np.radians(values), values))
+    except InputError as exc:
+        raise ConfigError(str(exc).removeprefix("trajectory: "), key=key) from None
+
+
+def _entry_name(entry: _TaskSchema) -> str:
+    """A task entry's name: its ``name``, else its type's default."""
+    return entry.name or TASK_TYPES[entry.type].default_name
+
+
+def _success_of(m: _MissionSchema) -> tuple[SuccessSpec, dict[str, list[float]]]:
+    """The mission's success rule and the tolerances its ``[success]`` table gives."""
+    names = [_entry_name(t) for t in m.tasks]
+    own = [t.tolerance is not None for t in m.tasks]
+    return success_from_schema(m.success, names, own)
 
 
 def _warn(path: str | None, key: str, message: str) -> None:
@@ -899,7 +1079,16 @@ def mission_from_dict(
                 )
             limits[6:] = np.radians(lim.joint_velocity_deg_s)
         context = _context(m, robot)
-        specs = tuple(_task_from(t, i, m, context, path) for i, t in enumerate(m.tasks))
+        success, tolerances = _success_of(m)
+        specs = tuple(
+            _task_from(t, i, m, context, path, tolerances.get(_entry_name(t)))
+            for i, t in enumerate(m.tasks)
+        )
+        try:
+            success.check([s.task for s in specs], m.duration_s)
+        except InputError as exc:
+            where, _, msg = str(exc).partition(": ")
+            raise ConfigError(msg, key=where) from None
         disturbances = None
         if m.disturbances is not None:
             _check_disturbances(m.disturbances, m.dt_s)
@@ -922,16 +1111,18 @@ def mission_from_dict(
             except InputError as exc:
                 raise ConfigError(str(exc), key="simulation.velocity_controller") from None
         columns = len(log_columns(robot, [s.task for s in specs]))
+        moving = m.object is not None and m.object.velocity_m_s is not None
         _check_long(
             steps,
-            columns + (3 if m.object.velocity_m_s is not None else 0),
+            columns + (3 if moving else 0),
             allow_long or m.allow_long,
         )
+        obj = m.object
         return Mission(
             name=m.name,
             robot=robot,
             q0=q0,
-            object_position=np.array(m.object.position_m),
+            object_position=np.zeros(3) if obj is None else np.array(obj.position_m),
             dt=m.dt_s,
             duration=m.duration_s,
             tasks=specs,
@@ -944,7 +1135,7 @@ def mission_from_dict(
             description=m.description,
             source=path,
             object_velocity=(
-                None if m.object.velocity_m_s is None else np.array(m.object.velocity_m_s)
+                None if obj is None or obj.velocity_m_s is None else np.array(obj.velocity_m_s)
             ),
             disturbances=disturbances,
             saturation=lim.saturation,
@@ -958,6 +1149,8 @@ def mission_from_dict(
                 if m.control.current_observer is None
                 else m.control.current_observer.time_constant_s
             ),
+            has_object=obj is not None,
+            success=success,
         )
     except ConfigError as exc:
         if exc.path is None and path is not None:

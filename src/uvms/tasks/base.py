@@ -77,6 +77,9 @@ class Task(ABC):
     #: ``name``, ``k1``, ``k2``, ``ki``, ``integral_limit``, ``profile`` and ``activation``);
     #: the default takes a target or bounds in degrees.
     file_keys: ClassVar[type[TaskKeys]] = DegKeys
+    #: Whether the task's value depends on the mission's object (``State.object_in_world``):
+    #: a mission without an object refuses it.
+    uses_object: ClassVar[bool] = False
     #: Integral gain ``ki`` (1/s^2 on the task's units; 0: no integral action); see
     #: :meth:`set_integral`.
     ki: float = 0.0

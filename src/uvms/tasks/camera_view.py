@@ -168,6 +168,7 @@ class CameraView(Task):
         return (KernelRows(camera_view_rows, params, 1, (False,), support=(0, 6)),)
 
     file_keys = CameraKeys
+    uses_object = True
 
     @classmethod
     def from_file(

@@ -90,17 +90,30 @@ class TaskContext:
 
     Attributes:
         robot: The mission's robot.
-        object_in_world: (3,) the object's initial position, world frame, m.
+        object_in_world: (3,) the object's initial position, world frame, m; ``None`` for a
+            mission without an object (:meth:`object_position` then refuses).
         start_in_world: (3,) the vehicle's initial position, world frame, m.
         seabed: The mission's ``[seabed]``, or ``None`` if it has none.
         obstacles: The mission's ``[[obstacles]]`` (possibly none).
     """
 
     robot: Robot
-    object_in_world: FloatArray
+    object_in_world: FloatArray | None
     start_in_world: FloatArray
     seabed: Seabed | None = None
     obstacles: tuple[Sphere, ...] = ()
+
+    def object_position(self, key: str) -> FloatArray:
+        """The object's position, for a key that refers to it.
+
+        Raises:
+            ConfigError: The mission has no object (``[object]``), naming ``key``.
+        """
+        if self.object_in_world is None:
+            raise ConfigError(
+                "refers to the object, and the mission has no [object] table", key=key
+            )
+        return self.object_in_world
 
 
 class TaskKeys(StrictModel):
@@ -261,4 +274,4 @@ class PositionKeys(MetreKeys):
                 f"give either target = 'object' or {given[0]}, not both (the object is the "
                 "position target)"
             )
-        return {"target": np.array(context.object_in_world, dtype=np.float64)}
+        return {"target": np.array(context.object_position("target"), dtype=np.float64)}

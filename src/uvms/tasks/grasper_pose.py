@@ -110,7 +110,7 @@ class GrasperPose(Task):
                     "give either target = 'object' or target_m, not both (the object is the "
                     "position target)"
                 )
-            position = np.array(context.object_in_world, dtype=np.float64)
+            position = np.array(context.object_position("target"), dtype=np.float64)
         elif keys.target_m is None:
             raise ConfigError("missing target_m (or target = 'object')")
         else:

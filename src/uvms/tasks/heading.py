@@ -38,7 +38,7 @@ class HeadingKeys(DegKeys):
         ]
         if given:
             raise ConfigError(f"give either target = 'face_object' or {given[0]}, not both")
-        d = np.asarray(context.object_in_world) - np.asarray(context.start_in_world)
+        d = np.asarray(context.object_position("target")) - np.asarray(context.start_in_world)
         return {"target": np.array([math.atan2(d[1], d[0])])}
 
 
