@@ -57,9 +57,10 @@ def test_limit_mission_runs_to_the_same_log_on_both_backends(name: str) -> None:
 
 
 #: The tasks a method leaves unmet on a mission (``tasks.<name>.met`` false); every other
-#: pair meets every task and holds every limit. Under the strict hierarchy of "hqp", paper-grasp-limits keeps the grasper at the
-#: object inside every limit but cannot also bring pitch to 0 and the arm to its pre-grasp
-#: pose: the pitch limit and the joint limits above them leave no room (the mission file).
+#: pair meets every task and holds every limit. Under the strict hierarchy of "hqp",
+#: paper-grasp-limits keeps the grasper at the object inside every limit but cannot also bring
+#: pitch to 0 and the arm to its pre-grasp pose: the pitch limit and the joint limits above
+#: them leave no room (the mission file).
 UNMET: dict[tuple[str, str], set[str]] = {
     ("paper-grasp-limits", "hqp"): {"roll_pitch", "joint_configuration"},
 }

@@ -58,8 +58,8 @@ def test_a_success_table_of_tolerances_sets_them_in_the_file_units() -> None:
 def test_by_s_asks_the_tasks_to_be_met_for_good_by_then() -> None:
     s = uvms.simulate(mission_from_dict(_paper(success={"by_s": 14.0}))).summary
     assert s["tasks"]["grasper_position"]["met"] is False  # settles at 14.3 s
-    assert "grasper_position (within tolerance at 14.3 s, after by_s = 14 s)" in (
-        s["failure_reason"]
+    assert (
+        "grasper_position (within tolerance at 14.3 s, after by_s = 14 s)" in (s["failure_reason"])
     )
     assert uvms.simulate(mission_from_dict(_paper(success={"by_s": 20.0}))).summary["success"]
 
@@ -68,7 +68,7 @@ def test_by_s_asks_the_tasks_to_be_met_for_good_by_then() -> None:
     ("table", "key", "match"),
     [
         ({"tasks": ["nope"]}, "success.tasks", "no task named 'nope'"),
-        ({"limits": ["heading"]}, "success.limits", "is an equality task; list it in success.tasks"),
+        ({"limits": ["heading"]}, "success.limits", "equality task; list it in success.tasks"),
         ({"by_s": 30.0}, "success.by_s", "after the end of the run"),
         ({"by_s": -1.0}, "success.by_s", "greater than or equal to 0"),
         ({"tasks": {"nope": 0.1}}, "success.tasks.nope", "no task named 'nope'"),

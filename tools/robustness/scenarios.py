@@ -9,8 +9,9 @@ within the bound its damping implies for the stack it solved, at every step. The
 the same otherwise.
 
 A run that fails has one of the :data:`FAILURE_CLASSES` (:func:`failure_class`, from the
-summary): the grasper did not reach the object and stay there (``"not-reached"``), the run
-stopped at a representation singularity (``"representation-singularity"``), or a value
+summary): the grasper did not reach the object and stay there (``"not-reached"``), another
+required task was not met (``"task-not-met"``), a limit was violated (``"limit-violated"``),
+the run stopped at a representation singularity (``"representation-singularity"``), or a value
 became non-finite (``"non-finite"``).
 """
 
@@ -50,7 +51,9 @@ __all__ = [
 ]
 
 #: Why a mission failed (:func:`failure_class`).
-FailureClass = Literal["not-reached", "representation-singularity", "non-finite"]
+FailureClass = Literal[
+    "not-reached", "task-not-met", "limit-violated", "representation-singularity", "non-finite"
+]
 FAILURE_CLASSES: tuple[str, ...] = get_args(FailureClass)
 
 #: Step of the campaign's missions, s.
@@ -315,10 +318,15 @@ def failure_class(summary: Mapping[str, Any]) -> FailureClass | None:
     reason = str(summary.get("failure_reason"))
     if reason.startswith("representation singularity"):
         return "representation-singularity"
-    if reason.startswith("non-finite"):
+    if reason.startswith(("non-finite", "diverged")):
         return "non-finite"
-    if summary.get("aborted_at_s") is None and summary.get("position_settle_time_s") is None:
-        return "not-reached"
+    if summary.get("aborted_at_s") is None:
+        if "position_settle_time_s" in summary and summary["position_settle_time_s"] is None:
+            return "not-reached"
+        if reason.startswith("task"):
+            return "task-not-met"
+        if reason.startswith("limit"):
+            return "limit-violated"
     raise InputError(f"summary.failure_reason: no known class for {reason!r}")
 
 

@@ -26,6 +26,7 @@ from uvms.simulation.mission import LONG_MISSION_STEPS, MODELS, load_mission
 from uvms.simulation.result import Result
 from uvms.simulation.simulate import simulate
 from uvms.simulation.summary import outcome
+from uvms.viz.style import FORMATS
 
 __all__ = ["compare", "comparison_columns", "comparison_rows", "markdown_table", "outcome"]
 
@@ -169,6 +170,14 @@ def markdown_table(
     help="Also write compare.html: the methods side by side in one interactive 3-D replay.",
 )
 @click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(FORMATS),
+    default="png",
+    show_default=True,
+    help="File format of compare.<fmt> (and tracking.<fmt>): svg and pdf are vector graphics.",
+)
+@click.option(
     "--model",
     "models",
     default=None,
@@ -182,9 +191,11 @@ def compare(
     allow_long: bool,
     backend: str,
     html: bool,
+    fmt: str,
     models: str | None,
 ) -> None:
-    """Run MISSION under each priority method; write compare.md, compare.csv, compare.png.
+    """Run MISSION under each priority method; write compare.md, compare.csv, compare.png
+    (or --format svg|pdf).
 
     With --model kinematic,dynamic, run it once per simulation model instead and also write
     tracking.png. With --html, also compare.html (one offline file: the runs ghosted on one
@@ -219,11 +230,11 @@ def compare(
         (tmp / "compare.csv").write_text(buf.getvalue())
         from uvms.viz.figures import compare_figure
 
-        compare_figure(results, tmp / "compare.png")
+        compare_figure(results, tmp / f"compare.{fmt}")
         if chosen is not None and "dynamic" in results:
             from uvms.viz.tracking import tracking_figure
 
-            tracking_figure(results["dynamic"], tmp / "tracking.png", results.get("kinematic"))
+            tracking_figure(results["dynamic"], tmp / f"tracking.{fmt}", results.get("kinematic"))
         if html:
             from uvms.viz.html import save_html_comparison, scene_extras_from_mission
 

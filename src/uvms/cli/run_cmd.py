@@ -19,6 +19,7 @@ from uvms.simulation.mission import LONG_MISSION_STEPS, Mission, load_mission
 from uvms.simulation.result import log_columns
 from uvms.simulation.simulate import simulate
 from uvms.viz.save import write_result
+from uvms.viz.style import FORMATS
 
 DEFAULT_MISSION = "paper-grasp"
 
@@ -101,6 +102,14 @@ def check_log_memory(
 )
 @click.option("--figures/--no-figures", default=True, help="Write the paper's figures.")
 @click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(FORMATS),
+    default="png",
+    show_default=True,
+    help="File format of the figures (svg and pdf are vector graphics).",
+)
+@click.option(
     "--progress/--no-progress",
     default=None,
     help="Show a progress bar (default: only when stderr is a terminal).",
@@ -136,6 +145,7 @@ def run(
     method: str | None,
     backend: str,
     figures: bool,
+    fmt: str,
     progress: bool | None,
     replay: bool,
     html: bool,
@@ -144,16 +154,19 @@ def run(
 ) -> None:
     """Run MISSION (a bundled name such as paper-grasp, or a .toml file).
 
-    Writes log.csv, summary.json and fig3..fig6 PNGs (and replay.gif with --replay,
-    replay.html with --html) into the output folder, which is replaced as a whole when the
+    Writes log.csv, summary.json and the figures fig3..fig6 (fig7 with limits; PNG, or
+    --format svg|pdf), replay.gif with --replay and replay.html with --html, into the output
+    folder, which is replaced as a whole when the
     run is complete: it holds exactly this run. An existing folder is replaced only if it is
     empty or holds a run.
     """
     figures_asked = figures and ctx.get_parameter_source("figures") == ParameterSource.COMMANDLINE
-    if stream and (replay or html or figures_asked):
+    format_asked = ctx.get_parameter_source("fmt") == ParameterSource.COMMANDLINE
+    if stream and (replay or html or figures_asked or format_asked):
         raise click.UsageError(
             "--stream writes log.csv and summary.json only: figures and the replays need the "
-            "whole log in memory; drop --figures/--replay/--html or run without --stream"
+            "whole log in memory; drop --figures/--format/--replay/--html or run without "
+            "--stream"
         )
     m = load_mission(mission, allow_long=allow_long)
     if not stream:
@@ -187,7 +200,7 @@ def run(
         if stream:
             (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
         else:
-            write_result(result, tmp, figures=figures, html=html)
+            write_result(result, tmp, figures=figures, html=html, fmt=fmt)
             if replay:
                 from uvms.viz.replay import save_replay
 

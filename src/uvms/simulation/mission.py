@@ -704,9 +704,10 @@ def _task_from(
     key = f"tasks[{index}]"
     cls = TASK_TYPES[spec.type]
     own = dict(spec.model_extra or {})
-    waypoints = None
+    waypoints: tuple[list[float], list[list[float]]] | None = None
     if spec.trajectory is not None:
-        own, *waypoints = _waypoints(cls, own, spec.trajectory, path, key)
+        own, times, points = _waypoints(cls, own, spec.trajectory, path, key)
+        waypoints = (times, points)
     try:
         keys = validate(cls.file_keys, own, None)
         task = cls.from_file(keys, context, k1=spec.k1, k2=spec.k2, name=spec.name)

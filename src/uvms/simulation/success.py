@@ -53,8 +53,7 @@ _Tolerances = Annotated[
 ]
 #: ``tasks``: a list of names, or a table of name -> tolerance.
 _Tasks = Annotated[
-    Annotated[list[SafeName], Tag("list[]")]
-    | Annotated[dict[str, _Tolerances], Tag("table[]")],
+    Annotated[list[SafeName], Tag("list[]")] | Annotated[dict[str, _Tolerances], Tag("table[]")],
     Discriminator(_kind),
 ]
 

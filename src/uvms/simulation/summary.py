@@ -187,11 +187,13 @@ class StreamingSummary:
         self.mission = mission
         self.layout = layout
         self._heading_target = yaw_target(mission)
-        self._grasp = grasp_task(mission) is not None
+        grasp = grasp_task(mission)
+        self._grasp = None if grasp is None else grasp.task.name
         self.rows = 0
         self._first_t = math.nan
         self._last: FloatArray | None = None
         self._last_dist = math.nan
+        self._min_dist = math.inf
         self._pos = SettleTracker()
         self._yaw = SettleTracker()
         self._max_roll = -math.inf
@@ -227,7 +229,10 @@ class StreamingSummary:
             else:
                 after = _tracking_after(mission, spec)
                 self._tasks[i] = TaskTracker(task, i, layout, units, tol, after)
-        self._trackers = [*self._tasks.values(), *self._limits.values()]
+        self._trackers: list[TaskTracker | LimitTracker] = [
+            *self._tasks.values(),
+            *self._limits.values(),
+        ]
 
     def update(self, chunk: FloatArray) -> None:
         """Account for the next rows (``chunk``, (k, columns))."""
@@ -249,6 +254,7 @@ class StreamingSummary:
             dist = _row_norms(chunk[:, lay.grasper] - target)
             self._pos.update(t, dist < m.success_tolerance_m)
             self._last_dist = float(dist[-1])
+            self._min_dist = min(self._min_dist, float(np.min(dist)))
         q = lay.q.start
         if self._heading_target is not None:
             yaw_err = np.abs(wrap_angle(chunk[:, q + 5] - self._heading_target))
@@ -328,7 +334,7 @@ class StreamingSummary:
             out["final_grasper_error_m"] = self._last_dist
         if self._heading_target is not None:
             out["yaw_settle_time_s"] = self._yaw.settle(self._first_t)
-        if self._grasp:
+        if self._grasp is not None:
             out["position_settle_time_s"] = self._pos.settle(self._first_t)
         out["max_abs_roll_deg"] = float(np.degrees(self._max_roll))
         out["max_abs_pitch_deg"] = float(np.degrees(self._max_pitch))
@@ -359,17 +365,23 @@ class StreamingSummary:
             record["required"] = tracker.task.name in required_tasks
             tasks[tracker.task.name] = record
             if record["required"] and not record["met"]:
-                unmet.append(tracker.unmet(record, assigned, rule.by_s))
+                why = tracker.unmet(record, assigned, rule.by_s)
+                if tracker.task.name == self._grasp and assigned:  # where the grasper ended
+                    why = (
+                        f"{why[:-1]}; final distance to the object {self._last_dist:.4f} m, "
+                        f"closest {self._min_dist:.4f} m)"
+                    )
+                unmet.append(why)
         limits: dict[str, Any] = {}
         unheld: list[str] = []
         chattering: list[dict[str, Any]] = []
-        for tracker in self._limits.values():
-            record = tracker.result()
-            record["required"] = tracker.task.name in required_limits
-            limits[tracker.task.name] = record
-            chattering += tracker.chattering()
+        for limit in self._limits.values():
+            record = limit.result()
+            record["required"] = limit.task.name in required_limits
+            limits[limit.task.name] = record
+            chattering += limit.chattering()
             if record["required"] and not record["held"]:
-                unheld.append(tracker.unheld())
+                unheld.append(limit.unheld())
         out["success_criteria"] = {
             "declared": rule.declared,
             "tasks": [n for n in tasks if n in required_tasks],

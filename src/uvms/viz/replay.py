@@ -21,21 +21,23 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from uvms.errors import InputError
-from uvms.viz.figures import (
+from uvms.viz.scene import (
+    box_faces,
+    draw_object,
+    draw_robot,
+    nose_segment,
+    scene_limits,
+    setup_scene_axes,
+    vehicle_box_corners,
+)
+from uvms.viz.style import (
     DPI,
     GRASPER_COLOR,
     VEHICLE_COLOR,
     atomic_path,
-    box_faces,
-    draw_object,
-    draw_robot,
     new_figure,
-    nose_segment,
     save_figure,
-    scene_limits,
-    setup_scene_axes,
     style,
-    vehicle_box_corners,
 )
 
 if TYPE_CHECKING:
@@ -94,7 +96,8 @@ def _build_scene(
     ax: Any = fig.add_subplot(projection="3d")
     lower, upper = scene_limits(result)
     setup_scene_axes(ax, lower, upper, zoom=zoom)
-    draw_object(ax, result.mission.object_position, 180, "object")
+    if result.mission.has_object:
+        draw_object(ax, result.mission.object_position, 180, "object")
     gr = log[["grasper_x", "grasper_y", "grasper_z"]]
     # The whole grasper path, faint, so the viewer sees where the run goes.
     ax.plot(gr[:, 0], gr[:, 1], gr[:, 2], color=GRASPER_COLOR, linewidth=0.8, alpha=0.18)
@@ -151,8 +154,11 @@ def _update(scene: _Scene, result: Result, index: int) -> None:
     scene.vehicle_trail.set_data_3d(veh[:, 0], veh[:, 1], veh[:, 2])
     scene.grasper_trail.set_data_3d(gr[:, 0], gr[:, 1], gr[:, 2])
     scene.grasper_dot.set_data_3d(gr[-1:, 0], gr[-1:, 1], gr[-1:, 2])
-    dist = float(np.linalg.norm(gr[-1] - result.mission.object_position))
-    scene.stamp.set_text(f"t = {float(log['t'][index]):6.2f} s\n|grasper - object| = {dist:6.3f} m")
+    text = f"t = {float(log['t'][index]):6.2f} s"
+    if result.mission.has_object:
+        dist = float(np.linalg.norm(gr[-1] - result.mission.object_position))
+        text += f"\n|grasper - object| = {dist:6.3f} m"
+    scene.stamp.set_text(text)
 
 
 def scene_figure(result: Result, t: float) -> Figure:

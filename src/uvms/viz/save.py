@@ -19,30 +19,40 @@ from uvms.simulation.result import Result
 from uvms.viz.campaign import save_campaign_histogram
 from uvms.viz.figures import save_mission_figures
 from uvms.viz.html import REPLAY_FILE, save_html_replay, scene_extras_from_mission
+from uvms.viz.style import check_format
 
 __all__ = ["save_campaign", "save_result", "write_campaign", "write_result"]
 
 
 def write_result(
-    result: Result, folder: str | Path, figures: bool = True, html: bool = False
+    result: Result,
+    folder: str | Path,
+    figures: bool = True,
+    html: bool = False,
+    fmt: str = "png",
 ) -> None:
-    """Write ``log.csv``, ``summary.json`` and, optionally, the figures (fig3..fig6 PNGs) and
-    ``replay.html`` (the interactive replay, :func:`uvms.viz.html.save_html_replay`, with the
-    mission's seabed, obstacles and camera) into the existing ``folder`` (not atomically)."""
+    """Write ``log.csv``, ``summary.json`` and, optionally, the figures (fig3..fig6, and fig7
+    with limits, in ``fmt``: ``png``, ``svg`` or ``pdf``) and ``replay.html`` (the interactive
+    replay, :func:`uvms.viz.html.save_html_replay`, with the mission's seabed, obstacles and
+    camera) into the existing ``folder`` (not atomically)."""
     folder = Path(folder)
     result.log.write_csv(folder / "log.csv")
     (folder / "summary.json").write_text(
         json.dumps(result.summary, indent=2, allow_nan=False) + "\n"
     )
     if figures:
-        save_mission_figures(result, folder)
+        save_mission_figures(result, folder, fmt)
     if html:
         extras = scene_extras_from_mission(result.mission)
         save_html_replay(result, folder / REPLAY_FILE, extras=extras)
 
 
 def save_result(
-    result: Result, directory: str | Path, figures: bool = True, html: bool = False
+    result: Result,
+    directory: str | Path,
+    figures: bool = True,
+    html: bool = False,
+    fmt: str = "png",
 ) -> Path:
     """:func:`write_result` into ``directory``, replaced as a whole (module docstring).
 
@@ -54,21 +64,22 @@ def save_result(
             something other than a run.
     """
     out = Path(directory)
+    check_format(fmt)  # before anything is staged
     with OutputFolder(out, "run") as tmp:
-        write_result(result, tmp, figures=figures, html=html)
+        write_result(result, tmp, figures=figures, html=html, fmt=fmt)
     return out
 
 
-def write_campaign(result: CampaignResult, folder: str | Path) -> None:
-    """Write ``runs.csv``, ``runs.jsonl``, ``aggregate.json`` and ``histogram.png`` into the
-    existing ``folder`` (not atomically)."""
+def write_campaign(result: CampaignResult, folder: str | Path, fmt: str = "png") -> None:
+    """Write ``runs.csv``, ``runs.jsonl``, ``aggregate.json`` and the histogram (``png``,
+    ``svg`` or ``pdf``) into the existing ``folder`` (not atomically)."""
     folder = Path(folder)
     (folder / "runs.csv").write_text(result.csv_text())
     with (folder / "runs.jsonl").open("w") as fh:
         for r in result.runs:
             fh.write(json.dumps(r.to_json()) + "\n")
     (folder / "aggregate.json").write_text(json.dumps(result.aggregate(), indent=2) + "\n")
-    save_campaign_histogram(result, folder / "histogram.png")
+    save_campaign_histogram(result, folder / f"histogram.{check_format(fmt)}")
 
 
 def save_campaign(result: CampaignResult, directory: str | Path) -> Path:

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from uvms.errors import InputError
-from uvms.viz.figures import TIME_LABEL, new_figure, save_figure, style
+from uvms.viz.style import TIME_LABEL, new_figure, save_figure, style
 
 if TYPE_CHECKING:
     from uvms.simulation.result import Result

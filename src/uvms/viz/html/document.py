@@ -20,9 +20,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from uvms.errors import InputError, OutputError
-from uvms.viz.figures import atomic_path
 from uvms.viz.html.extras import SceneExtras
 from uvms.viz.html.payload import DEFAULT_MAX_FRAMES, replay_payload
+from uvms.viz.style import atomic_path
 
 if TYPE_CHECKING:
     from uvms.simulation.result import Result

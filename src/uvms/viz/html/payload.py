@@ -22,7 +22,6 @@ in degrees (plots), activations and limit use dimensionless.
 
 from __future__ import annotations
 
-import base64
 import math
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
@@ -32,18 +31,24 @@ from numpy.typing import ArrayLike, NDArray
 
 from uvms.errors import InputError
 from uvms.model.rotations import rotation_from_euler
-from uvms.viz.figures import (
+from uvms.viz.html.arrays import encode_array
+from uvms.viz.html.extras import SceneExtras
+from uvms.viz.html.plots import (
+    SWITCH_THRESHOLD,
+    activation_columns,
+    page_summary,
+    plot_panels,
+    switch_events,
+    switch_groups,
+)
+from uvms.viz.replay import frame_indices
+from uvms.viz.style import (
     GRASPER_COLOR,
-    JOINT_COLORS,
     METHOD_COLORS,
     OBJECT_COLOR,
     VEHICLE_COLOR,
     XYZ_COLORS,
-    _component_label,
-    _is_angular,
 )
-from uvms.viz.html.extras import SceneExtras
-from uvms.viz.replay import frame_indices
 
 if TYPE_CHECKING:
     from uvms.simulation.result import Result
@@ -63,35 +68,9 @@ __all__ = [
 FORMAT = "uvms-replay/1"
 #: Default cap on display frames per run (the plots always keep every logged row).
 DEFAULT_MAX_FRAMES = 1500
-#: A task counts as switched on while its activation exceeds this value.
-SWITCH_THRESHOLD = 0.5
 #: Extra room around everything drawn, m, and the least span of each scene axis, m.
 _MARGIN_M = 0.45
 _MIN_SPAN_M = 1.2
-#: Dash patterns (pixels) of the runs in a comparison, cycled.
-_RUN_DASHES: tuple[tuple[int, ...], ...] = ((), (7, 4), (2, 3), (9, 3, 2, 3))
-
-_DTYPES: dict[str, str] = {"f64": "<f8", "f32": "<f4", "u8": "u1"}
-
-
-def encode_array(values: ArrayLike, dtype: str = "f64") -> dict[str, Any]:
-    """An array as ``{"dtype", "shape", "b64"}``: its little-endian bytes in base64.
-
-    Args:
-        values: Any numeric array-like.
-        dtype: ``"f64"`` (exact), ``"f32"`` (display only) or ``"u8"`` (small indices).
-
-    Raises:
-        InputError: On an unknown dtype.
-    """
-    if dtype not in _DTYPES:
-        raise InputError(f"dtype: expected one of {', '.join(_DTYPES)}, got {dtype!r}")
-    arr = np.ascontiguousarray(np.asarray(values), dtype=_DTYPES[dtype])
-    return {
-        "dtype": dtype,
-        "shape": list(arr.shape),
-        "b64": base64.b64encode(arr.tobytes()).decode("ascii"),
-    }
 
 
 def quaternion_xyzw(R: ArrayLike) -> NDArray[np.float64]:
@@ -124,34 +103,6 @@ def quaternion_xyzw(R: ArrayLike) -> NDArray[np.float64]:
     out = np.array(q)
     out /= np.linalg.norm(out)
     return out if out[3] >= 0 else -out
-
-
-def activation_columns(result: Result, task_name: str) -> list[str]:
-    """The log columns holding ``task_name``'s activation.
-
-    ``act_<task>_<component>`` (values in [0, 1], one per row of the task) when the log has
-    them, otherwise ``active_<task>`` (0 or 1); empty if neither.
-    """
-    prefix = f"act_{task_name}_"
-    acts = [c for c in result.log.columns if c.startswith(prefix)]
-    if acts:
-        return acts
-    return [f"active_{task_name}"] if result.log.has(f"active_{task_name}") else []
-
-
-def switch_events(t: ArrayLike, activation: ArrayLike) -> list[tuple[float, bool]]:
-    """When an activation crosses :data:`SWITCH_THRESHOLD`: ``(time, switched_on)`` pairs.
-
-    The state at the first row is not an event.
-
-    Args:
-        t: (N,) times, s.
-        activation: (N,) activation values (the largest over a task's rows), dimensionless.
-    """
-    times = np.asarray(t, dtype=float)
-    on = np.asarray(activation, dtype=float) > SWITCH_THRESHOLD
-    changes = np.flatnonzero(on[1:] != on[:-1]) + 1
-    return [(float(times[i]), bool(on[i])) for i in changes]
 
 
 # -- pieces ------------------------------------------------------------------------------------
@@ -196,7 +147,8 @@ def _points_of(result: Result, frames_arm: NDArray[np.float64]) -> NDArray[np.fl
     log = result.log
     pts = [log[["x", "y", "z"]], log[["grasper_x", "grasper_y", "grasper_z"]]]
     pts.append(frames_arm.reshape(-1, 3))
-    pts.append(result.mission.object_position[None, :])
+    if result.mission.has_object:
+        pts.append(result.mission.object_position[None, :])
     if all(log.has(c) for c in ("object_x", "object_y", "object_z")):
         pts.append(log[["object_x", "object_y", "object_z"]])
     return np.vstack(pts)
@@ -241,178 +193,6 @@ def _json_safe(value: Any) -> Any:
     if isinstance(value, list | tuple | np.ndarray):
         return [_json_safe(v) for v in value]
     return str(value)
-
-
-def _series(
-    run: int, label: str, color: str, values: ArrayLike, dash: Sequence[int] = ()
-) -> dict[str, Any]:
-    return {
-        "run": run,
-        "label": label,
-        "color": color,
-        "dash": list(dash),
-        "values": encode_array(values, "f64"),
-    }
-
-
-def _error_panels(results: Sequence[Result], labels: Sequence[str]) -> list[dict[str, Any]]:
-    """Panels of task errors, in priority order: the components (one run) or the norm per run.
-
-    A task whose error holds lengths and angles (a pose) gets two panels, one per unit: its
-    position part in m (id ``task-<p>-position``) and its angle part in degrees
-    (``task-<p>-angle``); any other task one panel (``task-<p>``). In a comparison the runs'
-    curves differ in colour and dash, so overlapping curves stay visible.
-    """
-    first = results[0]
-    panels = []
-    what = "components σ_d − σ" if len(results) == 1 else "‖σ_d − σ‖ by method"
-    for priority, spec in enumerate(first.mission.tasks, start=1):
-        task = spec.task
-        angular = np.array(_is_angular(task), dtype=bool)
-        comps = list(task.components)
-        groups = [("m", ~angular, "position"), ("deg", angular, "angle")]
-        groups = [g for g in groups if g[1].any()]
-        for unit, mask, part in groups:
-            series = []
-            idx = np.flatnonzero(mask)
-            for r, result in enumerate(results):
-                cols = [f"err_{task.name}_{comps[j]}" for j in idx]
-                if not all(result.log.has(c) for c in cols):
-                    continue
-                errs = np.array(result.log[cols], dtype=float)
-                if unit == "deg":
-                    errs = np.degrees(errs)
-                if len(results) == 1:
-                    palette = XYZ_COLORS if len(idx) <= 3 else JOINT_COLORS
-                    joint_names = result.mission.robot.joint_names
-                    for k, j in enumerate(idx):
-                        name = _component_label(comps[j], joint_names)
-                        series.append(_series(r, name, palette[k % len(palette)], errs[:, k]))
-                else:
-                    color = METHOD_COLORS[r % len(METHOD_COLORS)]
-                    dash = _RUN_DASHES[r % len(_RUN_DASHES)]
-                    norm = np.linalg.norm(errs, axis=1)
-                    series.append(_series(r, labels[r], color, norm, dash))
-            split = len(groups) > 1
-            name = f"{task.name} ({part})" if split else task.name
-            panels.append(
-                {
-                    "id": f"task-{priority}" + (f"-{part}" if split else ""),
-                    "kind": "error",
-                    "task": task.name,
-                    "title": f"{priority}. {name}: error {what}",
-                    "unit": unit,
-                    "series": series,
-                }
-            )
-    return panels
-
-
-def _activation_panel(results: Sequence[Result], labels: Sequence[str]) -> dict[str, Any]:
-    series = []
-    for r, result in enumerate(results):
-        dash = _RUN_DASHES[r % len(_RUN_DASHES)]
-        for i, spec in enumerate(result.mission.tasks):
-            color = METHOD_COLORS[i % len(METHOD_COLORS)]
-            for col in activation_columns(result, spec.task.name):
-                name = f"{i + 1}. {spec.task.name}"
-                if col.startswith("act_"):
-                    name += f" [{col[len('act_' + spec.task.name) + 1 :]}]"
-                if len(results) > 1:
-                    name += f" ({labels[r]})"
-                series.append(_series(r, name, color, result.log[col], dash))
-    any_continuous = any(c.startswith("act_") for res in results for c in res.log.columns)
-    return {
-        "id": "activation",
-        "kind": "activation",
-        "title": "activation a of each task"
-        + (" (act_* columns)" if any_continuous else " (active_*: 0 or 1)"),
-        "unit": "",
-        "series": series,
-    }
-
-
-def _limit_use(result: Result) -> list[tuple[str, NDArray[np.float64], list[str]]]:
-    """Use of the joint position limits and of the velocity limits, per row (1 = at it)."""
-    log = result.log
-    robot = result.mission.robot
-    n = robot.n_joints
-    out: list[tuple[str, NDArray[np.float64], list[str]]] = []
-    limits = np.asarray(robot.joint_limits, dtype=float)
-    finite = np.all(np.isfinite(limits), axis=1) & (limits[:, 1] > limits[:, 0])
-    if np.any(finite):
-        idx = np.flatnonzero(finite)
-        theta = log[[f"theta_{i + 1}" for i in idx]]
-        mid = limits[idx].mean(axis=1)
-        half = (limits[idx, 1] - limits[idx, 0]) / 2.0
-        use = np.abs(theta - mid) / half
-        names = [f"{robot.joint_names[i]} position" for i in idx]
-        out.append(("joint position limits", use, names))
-    vel = np.asarray(result.mission.velocity_limits, dtype=float)
-    cols = ["u", "v", "w", "p", "q", "r"] + [f"dtheta_{i + 1}" for i in range(n)]
-    ok = np.isfinite(vel) & (vel > 0)
-    if np.any(ok):
-        idx = np.flatnonzero(ok)
-        zeta = log[[cols[i] for i in idx]]
-        use = np.abs(zeta) / vel[idx]
-        names = [f"{cols[i]} rate" if i < 6 else f"{robot.joint_names[i - 6]} rate" for i in idx]
-        out.append(("velocity limits", use, names))
-    return out
-
-
-def _limits_panel(results: Sequence[Result], labels: Sequence[str]) -> dict[str, Any]:
-    series = []
-    for r, result in enumerate(results):
-        for k, (what, use, names) in enumerate(_limit_use(result)):
-            which = np.argmax(use, axis=1)
-            color = (
-                (VEHICLE_COLOR, GRASPER_COLOR)[k % 2]
-                if len(results) == 1
-                else METHOD_COLORS[r % len(METHOD_COLORS)]
-            )
-            dash = () if k == 0 else (7, 4)
-            name = what if len(results) == 1 else f"{what} ({labels[r]})"
-            item = _series(r, f"closest of the {name}", color, use.max(axis=1), dash)
-            item["which"] = encode_array(which, "u8")
-            item["names"] = names
-            series.append(item)
-    return {
-        "id": "limits",
-        "kind": "limits",
-        "title": "how close the limits came: |θ − mid|/half-range and |ζ_i|/limit_i (1 = at it)",
-        "unit": "",
-        "series": series,
-    }
-
-
-def _events(results: Sequence[Result], labels: Sequence[str]) -> list[dict[str, Any]]:
-    """Tasks switching on or off; one event for the runs in which it happens at one time."""
-    found: dict[tuple[float, int, bool], list[int]] = {}
-    for r, result in enumerate(results):
-        t = result.log["t"]
-        for i, spec in enumerate(result.mission.tasks):
-            cols = activation_columns(result, spec.task.name)
-            if not cols:
-                continue
-            level = np.max(np.atleast_2d(result.log[cols].T), axis=0)
-            for time, on in switch_events(t, level):
-                found.setdefault((time, i, on), []).append(r)
-    names = [spec.task.name for spec in results[0].mission.tasks]
-    events = []
-    for (time, i, on), in_runs in sorted(found.items()):
-        label = f"{i + 1}. {names[i]} switched {'on' if on else 'off'}"
-        if len(results) > 1:
-            label += (
-                " ("
-                + (
-                    "all methods"
-                    if len(in_runs) == len(results)
-                    else ", ".join(labels[r] for r in in_runs)
-                )
-                + ")"
-            )
-        events.append({"runs": in_runs, "t": time, "label": label, "on": on})
-    return events
 
 
 # -- the payload -------------------------------------------------------------------------------
@@ -485,7 +265,7 @@ def replay_payload(
                 "color": METHOD_COLORS[r % len(METHOD_COLORS)] if compare else VEHICLE_COLOR,
                 "t": encode_array(result.log["t"], "f64"),
                 "frames": frames,
-                "summary": _json_safe(result.summary),
+                "summary": _json_safe(page_summary(result.summary)),
             }
         )
     lower, upper = _scene_bounds(np.vstack(points), extras)
@@ -510,6 +290,7 @@ def replay_payload(
             "upper": upper,
             "vehicle_size_m": [float(v) for v in size],
             "n_joints": int(m.robot.n_joints),
+            "has_object": bool(m.has_object),
             "colors": {
                 "vehicle": VEHICLE_COLOR,
                 "grasper": GRASPER_COLOR,
@@ -533,10 +314,6 @@ def replay_payload(
             },
         },
         "runs": run_items,
-        "plots": [
-            *_error_panels(runs, labels),
-            _activation_panel(runs, labels),
-            _limits_panel(runs, labels),
-        ],
-        "events": _events(runs, labels),
+        "plots": plot_panels(runs, labels),
+        "events": switch_groups(runs, labels),
     }

@@ -75,6 +75,7 @@
         return Object.assign({}, s, {
           values: decode(s.values),
           which: s.which ? decode(s.which) : null,
+          t: s.t ? decode(s.t) : null, // a series at rows of its own (a limit's values)
         });
       }),
     });
@@ -466,7 +467,7 @@
     track(robot.drop.material, 0.6);
     scene.add(robot.drop);
     // The object (one per run when it moves, else only the first run's).
-    if (r === 0 || run.frames.objectMoves) {
+    if (SC.has_object && (r === 0 || run.frames.objectMoves)) {
       const objMat = track(new THREE.MeshLambertMaterial({ color: SC.colors.object, transparent: true, opacity: 1 }), 1);
       robot.object = new THREE.Mesh(new THREE.OctahedronGeometry(0.07), objMat);
       scene.add(robot.object);
@@ -561,7 +562,7 @@
       items.push('<div><span class="sw" style="background:#3a3a3a"></span>arm (links between frame origins)</div>');
     }
     items.push('<div><span class="sw" style="background:' + SC.colors.grasper + '"></span>grasper (frame) and its path</div>');
-    items.push('<div><span class="sw" style="background:' + SC.colors.object + '"></span>object</div>');
+    if (SC.has_object) items.push('<div><span class="sw" style="background:' + SC.colors.object + '"></span>object</div>');
     items.push('<div class="hint">grid: the horizontal plane z = ' + upper.z.toFixed(2) + " m (NED, down), the floor of the view</div>");
     if (EX.seabed_z_m !== null) items.push('<div><span class="sw" style="background:#c8b48a"></span>seabed</div>');
     if (EX.obstacles.length) items.push('<div><span class="sw" style="background:#8e6fb5"></span>obstacles</div>');
@@ -710,7 +711,10 @@
         }
       }
     });
-    if (spec.kind === "activation") {
+    if (spec.range) {
+      lo = spec.range[0]; // a limit: its values and the bounds they come near (the payload's)
+      hi = spec.range[1];
+    } else if (spec.kind === "activation") {
       lo = -0.05;
       hi = 1.05;
     } else if (spec.kind === "limits") {
@@ -774,6 +778,20 @@
       ctx.lineTo(w - M.right, Math.round(yOf(0)) + 0.5);
       ctx.stroke();
     }
+    // Reference lines: a limit's bounds (solid) and the inner edges of its buffer (dashed).
+    ctx.save();
+    (spec.hlines || []).forEach(function (hl) {
+      if (hl.value < lo || hl.value > hi) return;
+      const y = Math.round(yOf(hl.value)) + 0.5;
+      ctx.strokeStyle = hl.color;
+      ctx.lineWidth = hl.dash.length ? 1 : 1.4;
+      ctx.setLineDash(hl.dash);
+      ctx.beginPath();
+      ctx.moveTo(M.left, y);
+      ctx.lineTo(w - M.right, y);
+      ctx.stroke();
+    });
+    ctx.restore();
     ctx.strokeStyle = "#999";
     ctx.strokeRect(M.left + 0.5, M.top + 0.5, w - M.left - M.right, h - M.top - M.bottom);
     // Events: a task switched on or off.
@@ -796,7 +814,7 @@
     ctx.rect(M.left, M.top, w - M.left - M.right, h - M.top - M.bottom);
     ctx.clip();
     spec.series.forEach(function (s) {
-      const t = runs[s.run].t;
+      const t = s.t || runs[s.run].t;
       ctx.strokeStyle = s.color;
       ctx.lineWidth = 1.5;
       ctx.setLineDash(s.dash);
@@ -861,13 +879,13 @@
     ctx.stroke();
     const f = plotTransform(plot);
     plot.spec.series.forEach(function (s) {
-      const run = runs[s.run];
-      const i = nearest(run.t, state.t);
+      const t = s.t || runs[s.run].t;
+      const i = nearest(t, state.t);
       const v = f(s.values[i]);
       if (!isFinite(v) || v < plot.lo || v > plot.hi) return;
       ctx.fillStyle = s.color;
       ctx.beginPath();
-      ctx.arc(xOf(plot, run.t[i]), plot.yOf(v), 3, 0, 2 * Math.PI);
+      ctx.arc(xOf(plot, t[i]), plot.yOf(v), 3, 0, 2 * Math.PI);
       ctx.fill();
     });
   }
@@ -875,8 +893,7 @@
   function updateReadout(plot) {
     const unit = plot.spec.unit ? " " + plot.spec.unit : "";
     plot.spec.series.forEach(function (s, k) {
-      const run = runs[s.run];
-      const i = nearest(run.t, state.t);
+      const i = nearest(s.t || runs[s.run].t, state.t);
       let text = fmtValue(s.values[i]) + unit;
       if (s.which) text += " (" + s.names[s.which[i]] + ")";
       plot.valueNodes[k].textContent = text;
@@ -931,16 +948,24 @@
   (function eventList() {
     const list = document.getElementById("events");
     const ticks = document.getElementById("event-ticks");
+    // One button per task row that switched (a group of its switches): a click jumps to
+    // its next switch, in turn.
     if (!events.length) {
       list.innerHTML = '<span class="muted">no task switched on or off after the start</span>';
     } else {
       list.innerHTML = "<span class=\"muted\">jump to:</span> " + events.map(function (e, i) {
-        return '<button class="event" data-i="' + i + '">t = ' + e.t.toFixed(2) + " s: " + escapeHtml(e.label) + "</button>";
+        const n = e.times.length;
+        const when = n === 1 ? "t = " + e.t.toFixed(2) + " s" : n + " switches from t = " + e.t.toFixed(2) + " s";
+        return '<button class="event' + (e.chattering ? " chattering" : "") + '" data-i="' + i + '">' +
+          escapeHtml(e.label) + ": " + when + "</button>";
       }).join(" ");
       list.querySelectorAll("button.event").forEach(function (b) {
+        let next = 0;
         b.addEventListener("click", function () {
+          const e = events[Number(b.dataset.i)];
           pause();
-          setTime(events[Number(b.dataset.i)].t);
+          setTime(e.times[next % e.times.length]);
+          next += 1;
           b.blur();
         });
       });
@@ -1000,7 +1025,8 @@
     tmpB.set(F.objectPosition[3 * k], F.objectPosition[3 * k + 1], F.objectPosition[3 * k + 2]);
     timeText.textContent = "t = " + state.t.toFixed(2) + " s / " + T1.toFixed(2) + " s";
     stamp.innerHTML =
-      "t = " + state.t.toFixed(2) + " s<br>|grasper − object| = " + tmpA.distanceTo(tmpB).toFixed(3) + " m" +
+      "t = " + state.t.toFixed(2) + " s" +
+      (SC.has_object ? "<br>|grasper − object| = " + tmpA.distanceTo(tmpB).toFixed(3) + " m" : "") +
       (DATA.compare ? " (" + escapeHtml(focus.run.label) + ")" : "") +
       '<br><span class="muted">scene: frame ' + (k + 1) + "/" + F.count + " at t = " + F.t[k].toFixed(2) + " s</span>";
     refreshPlots();
