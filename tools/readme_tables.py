@@ -237,7 +237,7 @@ def speed_table() -> str:
 
 
 CAMPAIGN_COMMAND = (
-    "uvms campaign paper-grasp-campaign --runs 100 --seed 0 --workers 1 --no-progress"
+    ".venv/bin/uvms campaign paper-grasp-campaign --runs 100 --seed 0 --workers 1 --no-progress"
 )
 
 

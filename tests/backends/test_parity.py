@@ -416,6 +416,15 @@ NOT_SIMULATION = {
     "success_tolerance_m": "read by the summary only (the same code for both backends)",
     "tasks[].tolerance": "read by the summary only (the same code for both backends)",
     "allow_long": "a loader guard on the step count, checked before either backend runs",
+    "success.tasks": "what success is: read by the summary only (one code for both backends)",
+    "success.limits": "what success is: read by the summary only",
+    "success.by_s": "what success is: read by the summary only",
+    "success.tracking_after_s": "when the tracking metrics start: read by the summary only",
+    # Until the mission loop evaluates trajectories, both backends refuse them by name
+    # (uvms.simulation.engine): there is nothing to compare yet.
+    "tasks[].trajectory.times_s": "refused by both mission loops for now (the engine's guard)",
+    "tasks[].trajectory.points": "refused by both mission loops for now (the engine's guard)",
+    "tasks[].trajectory.csv": "refused by both mission loops for now (the engine's guard)",
 }
 
 Edit = Callable[[], list[dict[str, Any]]]

@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 import uvms.simulation as sim
 from uvms.errors import InputError
 from uvms.simulation import Activation, Result
+from uvms.simulation.outcome import row_units
 from uvms.viz import (
     FIGURE_FILES,
     MARGINS_FILE,
@@ -21,7 +22,8 @@ from uvms.viz import (
     mission_figures,
     save_mission_figures,
 )
-from uvms.viz import figures as figures_module
+from uvms.viz import compare as compare_module
+from uvms.viz import style as style_module
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 JOINT_ASSIGNED_S = 1.0
@@ -115,7 +117,7 @@ def test_failed_save_leaves_nothing(
 def test_atomic_replace_keeps_old_file_on_error(tmp_path: Path) -> None:
     target = tmp_path / "a.png"
     target.write_bytes(b"old")
-    with pytest.raises(ValueError), figures_module.atomic_path(target) as tmp:
+    with pytest.raises(ValueError), style_module.atomic_path(target) as tmp:
         tmp.write_bytes(b"half")
         raise ValueError("interrupted")
     assert target.read_bytes() == b"old"
@@ -219,7 +221,7 @@ def test_fig5_draws_every_task_of_the_mission_in_its_units() -> None:
     )
     run = sim.simulate(dataclasses.replace(mission, duration=0.3, tasks=mission.tasks + extra))
     fig5 = mission_figures(run)["fig5_task_errors"]
-    shown = [ax for ax in fig5.axes if ax.get_visible()]
+    shown = _panels(fig5)
     titles = [ax.get_title(loc="left") for ax in shown]
     assert titles == [
         "(a) 1. errors of heading",
@@ -228,13 +230,128 @@ def test_fig5_draws_every_task_of_the_mission_in_its_units() -> None:
         "(d) 4. errors of joint_configuration",
         "(e) 5. errors of depth",
         "(f) 6. errors of grasper_orientation",
-        "(g) 7. margins of hold",
+        "(g) 7. hold: value, bounds, buffer",
     ]
     ylabels = [ax.get_ylabel() for ax in shown]
     assert ylabels[4] == "error (m)" and ylabels[5] == "error (deg)"
-    assert ylabels[6] == "margin (m)"
+    assert ylabels[6] == "value (m)"
     depth = shown[4].get_lines()[0].get_ydata()
     np.testing.assert_allclose(depth, run.log["err_depth_z"])
+    # the limit's panel: each row's value (the vehicle's x, y, z), its bounds at +-1 m
+    x = next(line for line in shown[6].get_lines() if line.get_label() == "x")
+    np.testing.assert_allclose(x.get_ydata(), run.log["x"], atol=1e-12)
+    levels = {round(float(line.get_ydata()[0]), 9) for line in shown[6].get_lines()[3:9]}
+    assert {-1.0, 1.0, -0.8, 0.8} <= levels  # bounds and the buffer's inner edges
+
+
+def _panels(fig: Figure) -> list:
+    """The visible panels of a figure, without their activation twins (no title)."""
+    return [ax for ax in fig.axes if ax.get_visible() and ax.get_title(loc="left")]
+
+
+@pytest.fixture(scope="module")
+def limits_result() -> Result:
+    mission = sim.load_mission("paper-grasp-limits")
+    return sim.simulate(dataclasses.replace(mission, duration=14.0))
+
+
+def test_a_limit_is_drawn_as_values_whose_margins_are_the_logged_ones(
+    limits_result: Result,
+) -> None:
+    from uvms.control.activation import margin
+    from uvms.viz.limits import limit_values
+
+    for spec in limits_result.mission.tasks:
+        task = spec.task
+        if not task.is_inequality:
+            continue
+        rows, values = limit_values(limits_result, task)
+        scale = np.where(np.array(row_units(task)) == "deg", np.degrees(1.0), 1.0)
+        lower, upper, _ = task.bounds
+        margins = np.array([margin(v / scale, lower, upper) for v in values])
+        cols = [f"margin_{task.name}_{c}" for c in task.components]
+        np.testing.assert_allclose(margins, limits_result.log[cols][rows], atol=1e-12)
+
+
+def test_every_row_of_a_panel_has_a_colour_of_its_own_and_legends_sit_outside(
+    limits_result: Result,
+) -> None:
+    fig = mission_figures(limits_result)["fig5_task_errors"]
+    fig.canvas.draw()
+    for ax in _panels(fig):
+        rows = [
+            line.get_color()
+            for line in ax.get_lines()
+            if not str(line.get_label()).startswith("_") and np.size(line.get_xdata()) > 2
+        ]
+        assert len(rows) == len(set(rows)), (ax.get_title(loc="left"), rows)
+        legend = ax.get_legend()
+        assert legend is not None, ax.get_title(loc="left")
+        box, frame = legend.get_window_extent(), ax.get_window_extent()
+        assert box.x0 >= frame.x1 - 1.0, ax.get_title(loc="left")  # right of the curves
+
+
+def test_row_colors_never_repeat() -> None:
+    from uvms.viz.style import row_colors
+
+    for n in (1, 4, 10, 11, 40):
+        colours = row_colors(n)
+        assert len(colours) == n == len(set(colours))
+
+
+@pytest.mark.parametrize(
+    ("fmt", "magic"), [("svg", b"<?xml"), ("pdf", b"%PDF"), ("png", PNG_SIGNATURE)]
+)
+def test_figures_are_written_in_the_asked_format(
+    limits_result: Result, tmp_path: Path, fmt: str, magic: bytes
+) -> None:
+    paths = save_mission_figures(limits_result, tmp_path, fmt)
+    assert [p.name for p in paths] == [
+        f"{key}.{fmt}" for key in (*FIGURE_FILES, MARGINS_FILE.removesuffix(".png"))
+    ]
+    for path in paths:
+        assert path.read_bytes().startswith(magic), path.name
+
+
+def test_an_unknown_figure_format_is_refused_before_anything_is_written(
+    result: Result, tmp_path: Path
+) -> None:
+    with pytest.raises(InputError, match="format: expected one of png, svg, pdf, got 'gif'"):
+        save_mission_figures(result, tmp_path, "gif")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.tried("names")
+def test_a_joint_name_holding_dollars_is_drawn_literally(tmp_path: Path) -> None:
+    import tomllib
+
+    base = Path(__file__).resolve().parents[1] / "data" / "arm3.toml"
+    names = ["$x^2$", "$\\frac{1}{0}$", "cost $5"]
+    robot_file = tmp_path / "arm.toml"
+    quoted = ", ".join('"' + n.replace("\\", "\\\\") + '"' for n in names)
+    robot_file.write_text(
+        base.read_text().replace(
+            'joint_names = ["yaw", "shoulder", "elbow"]', f"joint_names = [{quoted}]"
+        )
+    )
+    assert tomllib.loads(robot_file.read_text())["arm"]["joint_names"] == names
+    mission = sim.mission_from_dict(
+        {
+            "name": "dollars",
+            "robot": str(robot_file),
+            "dt_s": 0.1,
+            "duration_s": 1.0,
+            "tasks": [
+                {"type": "joint_limits"},
+                {"type": "joint_configuration", "target_deg": [10.0, 20.0, 5.0]},
+            ],
+        }
+    )
+    run = sim.simulate(mission)
+    paths = save_mission_figures(run, tmp_path / "out")  # no mathtext: no ParseException
+    assert len(paths) == 5
+    shown = _texts(mission_figures(run)["fig6_configuration"])
+    assert all(name in shown for name in names), shown
 
 
 def test_the_paper_plan_keeps_the_papers_four_fig5_panels(figures: dict[str, Figure]) -> None:
@@ -315,7 +432,7 @@ def test_compare_figure_marks_a_run_that_stopped_early(
         figs.append(fig)
         return Path(path)
 
-    monkeypatch.setattr(figures_module, "save_figure", keep)
+    monkeypatch.setattr(compare_module, "save_figure", keep)
     compare_figure(results, tmp_path / "c.png")
     ax = figs[0].axes[0]
     marks = [a for a in ax.get_children() if a.get_gid() == "stopped:stops"]
@@ -323,3 +440,22 @@ def test_compare_figure_marks_a_run_that_stopped_early(
     assert not [a for a in ax.get_children() if a.get_gid() == "stopped:full"]
     labels = [t.get_text() for t in figs[0].legends[0].get_texts()]
     assert labels == ["stops (stopped at 5.24 s)", "full"]
+
+
+def test_compare_draws_each_limit_as_the_worst_margin_of_each_method(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    mission = sim.load_mission("paper-grasp-limits")
+    short = dataclasses.replace(mission, duration=3.0)
+    results = {m: sim.simulate(short, method=m) for m in ("paper", "icat")}
+    figs: list[Figure] = []
+    monkeypatch.setattr(compare_module, "save_figure", lambda fig, path: figs.append(fig))
+    compare_figure(results, tmp_path / "c.svg")
+    panels = {ax.get_title(loc="left"): ax for ax in figs[0].axes if ax.get_visible()}
+    ax = panels["1. joint_limits: worst margin (limit)"]
+    assert ax.get_ylabel() == "margin (deg; < 0 violated)"
+    for line in ax.get_lines():
+        if line.get_label() in results:
+            log = results[str(line.get_label())].log
+            cols = [c for c in log.columns if c.startswith("margin_joint_limits_")]
+            np.testing.assert_allclose(line.get_ydata(), np.degrees(log[cols]).min(axis=1))

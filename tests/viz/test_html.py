@@ -183,10 +183,47 @@ def test_activation_columns_prefer_act_columns_over_active(result: Result) -> No
     assert activation_columns(result, "no_such_task") == []
 
 
-def test_switch_events_are_the_crossings_of_one_half_after_the_start() -> None:
-    t = np.arange(6) * 0.1
-    assert switch_events(t, [1, 1, 0, 0, 0.7, 0.7]) == [(0.2, False), (0.4, True)]
-    assert switch_events(t, [0.6] * 6) == []
+def test_switch_events_are_when_a_row_starts_or_stops_asking_after_the_start() -> None:
+    t = np.arange(6) * 0.1  # on while the activation is above 0: the summary's rule
+    assert switch_events(t, [1, 1, 0, 0, 0.2, 0.7]) == [(0.2, False), (0.4, True)]
+    assert switch_events(t, [0.6, 0.1, 1.0, 0.3, 1e-9, 0.5]) == []
+
+
+def test_a_chattering_row_is_one_group_of_its_switches_and_says_so() -> None:
+    run = sim.simulate(sim.load_mission("paper-grasp-limits"), method="classical")
+    groups = replay_payload({"classical": run}, max_frames=10)["events"]
+    shoulder = [g for g in groups if g["label"].startswith("1. joint_limits [theta_2]")]
+    (group,) = shoulder  # one button for all its switches, not one per switch
+    record = run.summary["limits"]["joint_limits"]["rows"]["theta_2"]
+    assert len(group["times"]) == record["switches"] > 10
+    assert group["chattering"] and group["label"].endswith("— chattering")
+    t, act = run.log["t"], run.log["act_joint_limits_theta_2"]
+    on = act > 0.0
+    assert group["times"] == [float(x) for x in t[1:][on[1:] != on[:-1]]]
+
+
+def test_a_limit_panel_draws_each_row_s_value_against_its_bounds_and_buffer() -> None:
+    run = sim.simulate(dataclasses.replace(sim.load_mission("paper-grasp-limits"), duration=2.0))
+    panel = {
+        p["task"]: p for p in replay_payload({"r": run}, max_frames=10)["plots"] if "task" in p
+    }
+    limit = panel["joint_limits"]
+    assert limit["kind"] == "limit" and limit["unit"] == "deg"
+    theta_2 = next(s for s in limit["series"] if s["label"].startswith("θ2"))
+    np.testing.assert_allclose(_decode(theta_2["values"]), np.degrees(run.log["theta_2"]))
+    levels = {round(h["value"], 6) for h in limit["hlines"]}
+    assert {-120.0, 120.0, -110.0, 110.0} <= levels  # RobCutt II's shoulder, buffer 10 deg
+    lo, hi = limit["range"]
+    shoulder = np.degrees(run.log["theta_2"])  # from -108 deg towards its lower bound
+    assert lo <= -120.0 and hi >= shoulder.max()  # the near bound is in view, the far one not
+    assert hi < 110.0
+    both = replay_payload({"a": run, "b": run}, max_frames=10)["plots"]
+    worst = next(p for p in both if p.get("task") == "joint_limits")
+    cols = [c for c in run.log.columns if c.startswith("margin_joint_limits_")]
+    np.testing.assert_allclose(
+        _decode(worst["series"][0]["values"]), np.degrees(run.log[cols]).min(axis=1)
+    )
+    assert worst["hlines"][0] == {"value": 0.0, "color": "#000000", "dash": []}
 
 
 def test_events_mark_when_task_4_was_assigned(result: Result, payload: dict[str, Any]) -> None:

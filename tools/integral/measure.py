@@ -3,7 +3,7 @@
 Two measurements, written to ``tools/integral/results.json`` and rendered as the tables of
 docs/campaigns.md, "Integral action" (between the markers below):
 
-1. the bundled campaign, ``uvms campaign paper-grasp-campaign --runs 1000 --seed 1``, before
+1. the bundled campaign, ``.venv/bin/uvms campaign paper-grasp-campaign --runs 1000 --seed 1``, before
    (the same file with task 2's ``ki`` and ``integral_limit`` removed: proportional feedback
    only, as uvms shipped it), after (the bundled file), and two alternatives (``ki = 0.5``;
    no integral but the current estimate, ``time_constant_s = 1``): success rate, runs that
@@ -235,7 +235,7 @@ def _figure(campaigns: dict[str, Any]) -> None:
 def run() -> dict[str, Any]:
     """Run the campaigns and the strong-current cases; write the JSON and the figure."""
     results: dict[str, Any] = {
-        "command": f"uvms campaign paper-grasp-campaign --runs {RUNS} --seed {SEED}",
+        "command": f".venv/bin/uvms campaign paper-grasp-campaign --runs {RUNS} --seed {SEED}",
         "campaigns": {},
     }
     with tempfile.TemporaryDirectory() as tmp:

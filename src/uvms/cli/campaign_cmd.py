@@ -14,6 +14,7 @@ from uvms.io.atomic import OutputFolder
 from uvms.simulation.campaign import CONNECT_TIMEOUT_S, MAX_RUNS, CampaignResult, run_campaign
 from uvms.simulation.mission import LONG_MISSION_STEPS, load_mission
 from uvms.viz.save import write_campaign
+from uvms.viz.style import FORMATS
 
 #: Suffix of the default output folder ``runs/<mission name>-campaign``.
 SUFFIX = "-campaign"
@@ -51,38 +52,61 @@ def campaign_table(result: CampaignResult) -> str:
         f"success: {agg['succeeded']}/{agg['runs']} ({100 * agg['success_rate']:.1f} %; "
         f"{criterion}); failed {agg['failed']}, errors {agg['errors']}",
         "",
-        f"  {'':<26}{'min':>10}{'p10':>10}{'median':>10}{'p90':>10}{'max':>10}{'never':>7}",
+        f"  {'':<34}{'min':>10}{'p10':>10}{'median':>10}{'p90':>10}{'max':>10}{'never':>7}",
     ]
-    rows = (
-        ("position settle time (s)", agg["settle_time_s"]["position_settle_time_s"], ".2f"),
-        ("yaw settle time (s)", agg["settle_time_s"]["yaw_settle_time_s"], ".2f"),
-        ("final grasper error (m)", agg["final_grasper_error_m"], ".2e"),
-    )
+    rows: list[tuple[str, dict[str, Any], str]] = []
+    paper = agg["settle_time_s"]
+    for key, label in (
+        ("position_settle_time_s", "position settle time (s)"),
+        ("yaw_settle_time_s", "yaw settle time (s)"),
+    ):
+        if key in paper:
+            rows.append((label, paper[key], ".2f"))
+    if agg["final_grasper_error_m"] is not None:
+        rows.append(("final grasper error (m)", agg["final_grasper_error_m"], ".2e"))
+    for name, task in agg["tasks"].items():
+        stats = dict(task["settle_time_s"])
+        stats["never_settled"] = task["runs"] - stats["settled"]
+        rows.append((f"{name} settle (s)", stats, ".2f"))
     for label, stats, spec in rows:
         cells = "".join(
             f"{_fmt(stats[k], spec):>10}" for k in ("min", "p10", "median", "p90", "max")
         )
         never = stats.get("never_settled")
-        lines.append(f"  {label:<26}{cells}{'' if never is None else never:>7}")
-    worst = agg["worst"]
+        lines.append(f"  {label[:34]:<34}{cells}{'' if never is None else never:>7}")
+    limits = [
+        f"{name} held in {rec['held']}/{rec['runs']} (smallest margin "
+        f"{_fmt(rec['min_margin']['min'], '.3g')} {','.join(rec['unit'] or [])})"
+        for name, rec in agg["limits"].items()
+    ]
     lines += [
         "",
-        "worst final error: "
-        + ", ".join(
-            f"#{w['index']} {_fmt(w['final_grasper_error_m'], '.3g')} m"
-            for w in worst["final_grasper_error_m"]
-        ),
-        "slowest position settle: "
-        + ", ".join(
-            f"#{w['index']} "
-            + (
-                "never"
-                if w["position_settle_time_s"] is None
-                else f"{w['position_settle_time_s']:.2f} s"
-            )
-            for w in worst["position_settle_time_s"]
-        ),
+        "limits: " + ("; ".join(limits) if limits else "none"),
+        f"runs with a chattering limit row: {agg['runs_chattering']}",
     ]
+    worst = agg["worst"]
+    if "final_grasper_error_m" in worst:
+        lines += [
+            "",
+            "worst final error: "
+            + ", ".join(
+                f"#{w['index']} {_fmt(w['final_grasper_error_m'], '.3g')} m"
+                for w in worst["final_grasper_error_m"]
+            ),
+        ]
+    if "position_settle_time_s" in worst:
+        lines.append(
+            "slowest position settle: "
+            + ", ".join(
+                f"#{w['index']} "
+                + (
+                    "never"
+                    if w["position_settle_time_s"] is None
+                    else f"{w['position_settle_time_s']:.2f} s"
+                )
+                for w in worst["position_settle_time_s"]
+            )
+        )
     return "\n".join(lines)
 
 
@@ -135,6 +159,14 @@ def campaign_table(result: CampaignResult) -> str:
     default=False,
     help=f"Run missions of more than {LONG_MISSION_STEPS:,} steps.",
 )
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(FORMATS),
+    default="png",
+    show_default=True,
+    help="File format of histogram.<fmt> (svg and pdf are vector graphics).",
+)
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 def campaign(
     mission: str,
@@ -146,6 +178,7 @@ def campaign(
     out: Path | None,
     method: str | None,
     allow_long: bool,
+    fmt: str,
     no_progress: bool,
 ) -> None:
     """Run N randomised variants of MISSION (a bundled name or a .toml file) in parallel.
@@ -170,7 +203,7 @@ def campaign(
             connect_timeout_s=connect_timeout,
             allow_long=allow_long,
         )
-        write_campaign(result, tmp)
+        write_campaign(result, tmp, fmt)
     click.echo(campaign_table(result))
     click.echo(f"\nwrote {folder}/ (runs.csv, runs.jsonl, aggregate.json, histogram.png)")
     first = result.first_error

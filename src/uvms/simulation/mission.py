@@ -720,6 +720,8 @@ def _task_from(
     except ConfigError as exc:
         sub = f"{key}.{exc.key}" if exc.key else key
         msg = exc.bare_message
+        if waypoints is not None and (exc.key or "").startswith(("target_m", "target_deg")):
+            sub, msg = f"{key}.trajectory", f"points: {msg}"
         if msg == "unknown key":
             own_keys = ", ".join(cls.file_keys.model_fields) or "no keys of its own"
             msg = (

@@ -295,51 +295,56 @@ def _limits_panel(results: Sequence[Result], labels: Sequence[str]) -> dict[str,
 
 
 def switch_groups(results: Sequence[Result], labels: Sequence[str]) -> list[dict[str, Any]]:
-    """One group per task row whose activation switched on or off after the start: its
-    switch times (``t`` the first, ``times`` all of them), and whether the summary says the
-    row chatters. A group is shared by the runs in which the row switched at the same times."""
-    found: dict[tuple[int, int, tuple[float, ...]], list[int]] = {}
+    """The switches of the task rows after the start, grouped: one group per task and set of
+    switch times (the rows of a task that switch together, as an equality task's at its
+    assignment, share one), and per run that has it (a comparison merges the runs in which it
+    happens at the same times). ``t`` is its first switch, ``times`` all of them, ``on``
+    whether the first one switched on; ``chattering`` whether the summary names one of its
+    rows as chattering."""
+    found: dict[tuple[int, tuple[float, ...], tuple[str, ...]], list[int]] = {}
     chatter: set[tuple[int, str, str]] = set()
+    first_on: dict[tuple[int, tuple[float, ...]], bool] = {}
     for r, result in enumerate(results):
         t = result.log["t"]
         for c in result.summary.get("chattering") or []:
             chatter.add((r, str(c.get("task")), str(c.get("row"))))
         for i, spec in enumerate(result.mission.tasks):
-            cols = activation_columns(result, spec.task.name)
-            for k, col in enumerate(cols):
-                times = tuple(time for time, _ in switch_events(t, result.log[col]))
-                if times:
-                    found.setdefault((i, k, times), []).append(r)
-    first = results[0].mission.tasks
-    events = []
-    for (i, k, times), in_runs in sorted(
-        found.items(), key=lambda item: (item[0][2][0], item[0][:2])
-    ):
-        task = first[i].task
-        cols = activation_columns(results[in_runs[0]], task.name)
-        row = cols[k].removeprefix(f"act_{task.name}_") if cols[k].startswith("act_") else ""
-        label = f"{i + 1}. {task.name}" + (f" [{row}]" if row and task.dim > 1 else "")
+            by_times: dict[tuple[float, ...], list[str]] = {}
+            for col in activation_columns(result, spec.task.name):
+                events = switch_events(t, result.log[col])
+                if events:
+                    times = tuple(time for time, _ in events)
+                    row = col.removeprefix(f"act_{spec.task.name}_")
+                    by_times.setdefault(times, []).append(row)
+                    first_on[(i, times)] = events[0][1]
+            for times, rows in by_times.items():
+                found.setdefault((i, times, tuple(rows)), []).append(r)
+    tasks = results[0].mission.tasks
+    groups = []
+    for (i, times, rows), in_runs in sorted(found.items(), key=lambda g: (g[0][1][0], g[0][0])):
+        task = tasks[i].task
+        label = f"{i + 1}. {task.name}"
+        if len(rows) < task.dim:
+            label += f" [{', '.join(rows)}]"
+        if len(times) == 1:
+            label += f" switched {'on' if first_on[(i, times)] else 'off'}"
         if len(results) > 1:
-            who = (
-                "all methods"
-                if len(in_runs) == len(results)
-                else ", ".join(labels[r] for r in in_runs)
-            )
-            label += f" ({who})"
-        chattering = any((r, task.name, row) in chatter for r in in_runs)
+            every = len(in_runs) == len(results)
+            label += f" ({'all methods' if every else ', '.join(labels[r] for r in in_runs)})"
+        chattering = any((r, task.name, row) in chatter for r in in_runs for row in rows)
         if chattering:
             label += " — chattering"
-        events.append(
+        groups.append(
             {
                 "runs": in_runs,
                 "t": times[0],
                 "times": list(times),
                 "label": label,
-                "on": True,
+                "on": first_on[(i, times)],
                 "chattering": chattering,
             }
         )
-    return events
+    return groups
 
 
 def plot_panels(results: Sequence[Result], labels: Sequence[str]) -> list[dict[str, Any]]:
