@@ -513,7 +513,7 @@ def test_compare_table_gains_a_min_margin_column_per_inequality_task() -> None:
     rows = compare_cmd.comparison_rows(results)
     for row, result in zip(rows, results.values(), strict=True):
         for name in inequality:
-            assert row[f"min_margin.{name}"] == result.summary["min_margin"][name]
+            assert row[f"min_margin.{name}"] == result.summary["limits"][name]["min_margin"]
     table = compare_cmd.markdown_table(rows, columns)
     assert "min margin camera_view" in table.splitlines()[0]
     # a mission without inequality tasks keeps the plain columns

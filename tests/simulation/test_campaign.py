@@ -294,6 +294,75 @@ def test_outputs_are_written_with_every_run_and_the_aggregate(
     assert (out / "histogram.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_runs_csv_has_per_task_columns_that_are_the_runs_summaries(serial: CampaignResult) -> None:
+    import csv
+    import io
+
+    rows = list(csv.DictReader(io.StringIO(serial.csv_text())))
+    for row, run in zip(rows, serial.runs, strict=True):
+        assert run.summary is not None
+        for name, record in run.summary["tasks"].items():
+            assert row[f"task.{name}.met"] == str(int(record["met"]))
+            settle = record["settle_time_s"]
+            assert row[f"task.{name}.settle_time_s"] == ("" if settle is None else repr(settle))
+        assert row["chattering"] == str(len(run.summary["chattering"]))
+    agg = serial.aggregate()
+    assert set(agg["tasks"]) == set(serial.runs[0].summary["tasks"])  # type: ignore[index]
+    assert agg["limits"] == {} and agg["runs_chattering"] == 0
+
+
+STATION = """
+name = "hold-depth"
+dt_s = 0.1
+duration_s = 3.0
+
+[seabed]
+depth_m = 4.0
+
+[[tasks]]
+type = "altitude"
+name = "floor"
+lower_m = 1.0
+buffer_m = 0.5
+
+[[tasks]]
+type = "depth"
+target_m = [1.0]
+k2 = 2.0
+
+[campaign]
+initial_position_m = [[0.0, 0.0], [0.0, 0.0], [2.5, 3.6]]
+"""
+
+
+def test_a_campaign_of_a_mission_without_heading_or_object_follows_its_own_tasks(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "hold.toml"
+    path.write_text(STATION)
+    result = run_campaign(path, runs=6, seed=1, workers=1, progress=False)
+    header = result.csv_text().splitlines()[0].split(",")
+    for absent in ("yaw_settle_time_s", "position_settle_time_s", "final_grasper_error_m"):
+        assert absent not in header
+    for column in ("task.depth.met", "limit.floor.held", "limit.floor.min_margin"):
+        assert column in header
+    agg = result.aggregate()
+    assert agg["settle_time_s"] == {} and agg["final_grasper_error_m"] is None
+    assert "final_grasper_error_m" not in agg["worst"]
+    floor = agg["limits"]["floor"]
+    held = sum(bool(r.summary and r.summary["limits"]["floor"]["held"]) for r in result.runs)
+    assert floor["held"] == held and floor["runs"] == 6 and floor["unit"] == ["m"]
+    assert 0 < held < 6  # a start deeper than 3 m is below the floor: 1 m of altitude
+    from uvms.viz.campaign import histogram_panels
+
+    assert [(kind, name) for kind, name, _ in histogram_panels(result)] == [
+        ("task", "depth"),
+        ("limit", "floor"),
+    ]
+    out = result.save(tmp_path / "out")
+    assert (out / "histogram.png").is_file()
+
+
 def test_success_needs_the_summary_success_and_the_settle_time(serial: CampaignResult) -> None:
     for r in serial.runs:
         assert r.summary is not None

@@ -90,6 +90,7 @@ def comparison_rows(
     """One row of comparison numbers per run (its label in the first column of ``columns``;
     the margin columns of :func:`margin_columns` are always filled)."""
     margins = margin_columns(results)
+    keys = {k for k, _ in columns} | {k for k, _ in margins}
     rows = []
     first = columns[0][0]
     for label, result in results.items():
@@ -98,11 +99,14 @@ def comparison_rows(
         row = {k: s.get(k) for k, _ in columns}
         row[first] = label
         row["outcome"] = outcome(s)
-        row["max_final_joint_error_deg"] = None if joint is None else float(np.max(np.abs(joint)))
+        if "max_final_joint_error_deg" in keys:
+            row["max_final_joint_error_deg"] = (
+                None if joint is None else float(np.max(np.abs(joint)))
+            )
         limits = s.get("limits") or {}
         for key, _ in margins:
             row[key] = (limits.get(key.removeprefix("min_margin.")) or {}).get("min_margin")
-        rows.append(row)
+        rows.append({k: v for k, v in row.items() if k in keys})
     return rows
 
 
