@@ -7,7 +7,9 @@ from __future__ import annotations
 import ast
 import contextlib
 import io
+import os
 import re
+import shlex
 import textwrap
 import tomllib
 from pathlib import Path
@@ -133,3 +135,201 @@ def test_each_named_file_exists():
         "def test_each_task_type_runs_alike_in_a_mission"
         in (ROOT / "tests" / "backends" / "test_parity.py").read_text()
     )
+
+
+# -- every page: its Python runs, its commands are written as they run, and run or parse ------
+
+#: The pages whose code blocks and commands are checked here (contributing.md above).
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+#: A Python block that is not meant to run starts with this comment (and says why).
+SKETCH = "# sketch:"
+#: The programs a page's command may start with, and the form each must have.
+PROGRAMS = ("uvms", "python", "python3", "pip", "dask", "make", "nice")
+#: A placeholder in a usage pattern: a word in capitals, or [optional], <value>, a|b.
+PLACEHOLDER = re.compile(r"\b[A-Z][A-Z_]+\b|\[|<|\||\.\.\.")
+#: Commands printed in the pages that take minutes (campaigns of 1000 runs, benchmarks, the
+#: measurements behind the tables): checked to parse, not run, with the reason.
+LONG = {
+    "make run": "the set-up itself (the README's first command)",
+    "make test": "the whole test suite",
+    "make bench": "every benchmark, about half an hour",
+    ".venv/bin/uvms campaign paper-grasp-campaign --runs 1000 --seed 1": "1000 runs, ~15 s",
+    "dask": "a cluster of its own (tests/simulation/test_campaign.py runs a real one)",
+    "--scheduler": "a Dask cluster of its own (tests/simulation/test_campaign.py runs one)",
+    "--replay": "an animated GIF of the whole run: a minute (tests/viz/test_replay.py)",
+    "tools/": "a measurement or report that rewrites committed files, minutes",
+    "benchmarks/": "a benchmark, minutes",
+    "examples/compare_methods_at_a_state.py": "checked by tests/tools/test_readme_tables.py",
+    "--html": "a browser page: the replay tests write and open one",
+    "compare": "five methods (one on the NumPy reference): about a minute",
+    "uvms.backends.numba.warm": "compiles every kernel: minutes when cold",
+}
+
+
+def _page_blocks(page: Path) -> list[tuple[str, str]]:
+    found = re.findall(r"^( *)```(\w*)\n(.*?)^\1```$", page.read_text(), flags=re.S | re.M)
+    return [(lang, textwrap.dedent(code) if indent else code) for indent, lang, code in found]
+
+
+def _python_of(page: Path) -> list[tuple[str, str | None]]:
+    blocks = _page_blocks(page)
+    out = []
+    for i, (lang, code) in enumerate(blocks):
+        if lang == "python" and not EXCERPT.match(code) and not code.startswith(SKETCH):
+            after = blocks[i + 1] if i + 1 < len(blocks) else ("", "")
+            out.append((code, after[1] if after[0] == "text" else None))
+    return out
+
+
+RUNNABLE_PAGES = [p for p in PAGES if p.name != "contributing.md" and _python_of(p)]
+
+
+@pytest.mark.parametrize("page", RUNNABLE_PAGES, ids=lambda p: p.name)
+def test_the_python_of_every_page_runs_as_a_script_and_prints_what_the_page_shows(
+    page: Path, tmp_path: Path
+) -> None:
+    """A page's Python blocks, in order, as one script (as a reader saves and runs them, so
+    that a campaign's worker processes re-import it), from a folder like the repository's
+    root: ``examples/`` and ``tests/`` are there, outputs stay in the temporary folder."""
+    import subprocess
+    import sys
+
+    for name in ("examples", "tests"):
+        (tmp_path / name).symlink_to(ROOT / name)
+    blocks = _python_of(page)
+    marker = "----8<---- block {} ----8<----"
+    script = "\n".join(  # markers from the main process only (workers re-import the file)
+        f"if __name__ == '__main__':\n    print({marker.format(i)!r}, flush=True)\n{code}"
+        for i, (code, _) in enumerate(blocks)
+    )
+    (tmp_path / "page.py").write_text(script)
+    proc = subprocess.run(
+        [sys.executable, "page.py"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert proc.returncode == 0, f"{page.name}:\n{proc.stderr[-3000:]}"
+    printed = re.split(r"----8<---- block \d+ ----8<----\n", proc.stdout)[1:]
+    for i, ((_, expected), out) in enumerate(zip(blocks, printed, strict=True)):
+        if expected is not None:
+            assert out == expected, f"{page.name} python block {i} printed:\n{out}"
+
+
+def _page_files() -> dict[str, str]:
+    """The files the pages' TOML blocks define (a block whose first line is ``# <name>``, as
+    contributing.md's ``hold-altitude.toml``): a reader saves them to run its commands."""
+    files = {}
+    for page in PAGES:
+        for lang, code in _page_blocks(page):
+            first = code.splitlines()[0] if code else ""
+            if lang == "toml" and first.startswith("# ") and first.endswith(".toml"):
+                files[first[2:].strip()] = code
+    return files
+
+
+def _commands(page: Path) -> list[str]:
+    """The commands of a page: code spans and shell-block lines that start with a program."""
+    text = page.read_text()
+    spans = re.findall(r"(?<!`)`([^`\n]+)`(?!`)", text)
+    for lang, code in _page_blocks(page):
+        if lang in ("sh", "bash", "console"):
+            for line in code.splitlines():
+                line = line.strip().removeprefix("$ ")
+                if (
+                    line
+                    and not line.startswith("#")
+                    and not line.startswith(("campaign ", "success"))
+                ):
+                    spans.append(line.split("  #")[0].split(" #")[0].strip())
+    first = [s.split(" ")[0] for s in spans]
+    return [
+        s for s, w in zip(spans, first, strict=True) if w in PROGRAMS or w.startswith(".venv/bin/")
+    ]
+
+
+ALL_COMMANDS = sorted({(p.name, c) for p in PAGES for c in _commands(p)})
+
+
+def test_the_pages_have_commands_to_check() -> None:
+    assert len(ALL_COMMANDS) > 60
+    assert {name for name, _ in ALL_COMMANDS} >= {"README.md", "missions.md", "campaigns.md"}
+
+
+@pytest.mark.parametrize(("page", "command"), ALL_COMMANDS)
+def test_every_command_is_written_as_it_runs_after_the_readme_s_set_up(
+    page: str, command: str
+) -> None:
+    """``.venv/bin/uvms``, ``.venv/bin/python``, ... (the README's set-up makes ``.venv``),
+    or ``make``: never a bare ``uvms`` or ``python`` that only an activated venv would find."""
+    words = command.split()
+    if words[0] == "nice":
+        words = words[3:]
+    assert words[0] == "make" or words[0].startswith(".venv/bin/"), f"{page}: {command}"
+
+
+def _uvms_args(command: str) -> list[str] | None:
+    words = shlex.split(command)
+    if words[0] == "nice":
+        words = words[3:]
+    return words[1:] if words[0] == ".venv/bin/uvms" else None
+
+
+UVMS_COMMANDS = sorted(
+    {c for _, c in ALL_COMMANDS if _uvms_args(c) is not None and not PLACEHOLDER.search(c)}
+)
+
+
+@pytest.mark.parametrize("command", UVMS_COMMANDS)
+def test_every_uvms_command_of_the_pages_parses_and_names_what_exists(command: str) -> None:
+    """Its subcommand, options and values are the CLI's (click parses them without running),
+    and a mission or robot it names is bundled or a file of the repository."""
+    import click
+
+    from uvms.cli.main import cli
+    from uvms.model import bundled_robots
+    from uvms.simulation import bundled_missions
+
+    args = _uvms_args(command)
+    assert args is not None
+    group = cli.make_context("uvms", list(args), resilient_parsing=False)
+    name, *rest = group.protected_args + group.args
+    sub = cli.get_command(group, name)
+    assert sub is not None, command
+    ctx = sub.make_context(name, rest, parent=group)
+    target = ctx.params.get("mission") or ctx.params.get("name_or_file")
+    if isinstance(target, str):
+        known = set(bundled_missions()) | set(bundled_robots())
+        exists = (ROOT / target).exists() or target in _page_files()
+        assert target in known or exists, f"{command}: no {target!r}"
+    assert isinstance(ctx, click.Context)
+
+
+CHEAP = [c for c in UVMS_COMMANDS if not any(key in c for key in LONG) and "--runs 1000" not in c]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", CHEAP)
+def test_the_quick_uvms_commands_of_the_pages_run_as_printed(command: str, tmp_path: Path) -> None:
+    """From a folder like the repository's root (its ``examples/`` there), with exit status 0;
+    the long ones (:data:`LONG`) are parsed above, not run."""
+    import subprocess
+    import sys
+
+    (tmp_path / "examples").symlink_to(ROOT / "examples")
+    for name, text in _page_files().items():
+        (tmp_path / name).write_text(text)
+    uvms_bin = Path(sys.executable).parent / "uvms"
+    (tmp_path / ".venv" / "bin").mkdir(parents=True)
+    (tmp_path / ".venv" / "bin" / "uvms").symlink_to(uvms_bin)
+    proc = subprocess.run(
+        shlex.split(command),
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert proc.returncode == 0, f"{command}:\n{proc.stderr[-2000:]}"

@@ -80,7 +80,7 @@ KINDS: dict[str, str] = {
         "deg on both backends; a task left off its target, tolerances in the file, inequality "
         "and never-assigned tasks, the yaw of a vehicle_attitude task; sustained and stopped "
         "sign-alternating zeta in any chunking, the classical limit cycle on both backends; "
-        "`uvms compare`'s outcome column and figure mark on a run that stops early; API "
+        "`.venv/bin/uvms compare`'s outcome column and figure mark on a run that stops early; API "
         "misuse: a string gain, a None task, a "
         "mission name for a Mission, complex and 1e308 configurations, bad sigma_d and "
         "active, a NaN, infinite or string duration"

@@ -33,10 +33,10 @@ GOOD_ROBOT = (resources.files("uvms") / "data" / "robots" / "robcutt2.toml").rea
 # (case, file text, key the message must name)
 MISSION_CASES: list[tuple[str, str, str]] = [
     ("missing-key", GOOD_MISSION.replace("dt_s = 0.01\n", ""), "dt_s"),
-    (
+    (  # [object] is optional, but the first task faces it
         "missing-table",
         GOOD_MISSION.replace("[object]\nposition_m = [3.0, 2.0, 1.0]\n", ""),
-        "object",
+        "tasks[0].target",
     ),
     ("wrong-type", GOOD_MISSION.replace("dt_s = 0.01", 'dt_s = "fast"'), "dt_s"),
     ("wrong-type-tasks", "tasks = 3\n" + GOOD_MISSION.split("[[tasks]]")[0], "tasks"),
