@@ -1,8 +1,9 @@
 """The bundled missions with inequality tasks: paper-grasp-limits, seabed-approach and
-bluerov-grasp-limits (src/uvms/data/missions/).
+bluerov-grasp-limits (src/uvms/data/missions/); and the missions beyond a grasp:
+bluerov-station-keeping.
 
-Each loads, runs alike on both backends, reaches the object, and meets or holds the limits its
-comments claim, read from the summary's ``min_margin`` and from the log.
+Each loads, runs alike on both backends, reaches the object (or holds its station), and meets
+or holds the limits its comments claim, read from the summary and from the log.
 """
 
 from __future__ import annotations
@@ -158,3 +159,46 @@ def test_bluerov_grasp_limits_is_bluerov_grasp_with_joint_limits_and_a_seabed() 
     )
     assert limited.seabed is not None
     assert limited.seabed.altitude(limited.object_position) == pytest.approx(0.3)
+
+
+# -- beyond a grasp ---------------------------------------------------------------------------
+
+
+def test_station_keeping_has_no_object_and_declares_its_success() -> None:
+    mission = load_mission("bluerov-station-keeping")
+    assert mission.has_object is False and mission.model == "dynamic"
+    assert mission.success.declared and mission.success.by_s == 20.0
+    assert mission.disturbances is not None and mission.disturbances.has_current
+
+
+def test_station_keeping_runs_alike_on_both_backends() -> None:
+    from dataclasses import replace
+
+    mission = load_mission("bluerov-station-keeping")  # 4 s of it: the reference is slow
+    short = replace(mission, duration=4.0, success=replace(mission.success, by_s=None))
+    ref = uvms.simulate(short, backend="numpy")
+    fast = uvms.simulate(short, backend="numba")
+    assert ref.summary["backend"] == "numpy" and fast.summary["backend"] == "numba"
+    assert float(np.max(np.abs(ref.log.data - fast.log.data))) <= LOG_TOL
+    for name, record in ref.summary["tasks"].items():
+        other = fast.summary["tasks"][name]
+        assert (record["met"], record["settle_time_s"]) == (other["met"], other["settle_time_s"])
+        np.testing.assert_allclose(record["final_error"], other["final_error"], atol=1e-9)
+
+
+def test_station_keeping_holds_the_station_in_the_current_as_its_summary_says() -> None:
+    result = run("bluerov-station-keeping")
+    s, log = result.summary, result.log
+    assert s["success"] is True, s["failure_reason"]
+    for absent in ("final_grasper_error_m", "position_settle_time_s"):
+        assert absent not in s
+    station = s["tasks"]["station"]
+    assert station["required"] and station["settle_time_s"] <= 20.0
+    t = log["t"]
+    late = t >= 20.0
+    distance = np.abs(log[["x", "y", "z"]][late] - [0.0, 0.0, 2.0])
+    assert np.all(distance <= 0.05)  # within 5 cm on each axis from 20 s on ...
+    assert np.max(np.abs(log[["x", "y", "z"]][0] - [0.0, 0.0, 2.0])) > 2.0  # ... from 3 m off
+    assert s["limits"]["altitude"]["held"] and s["limits"]["altitude"]["min_margin"] >= 0.0
+    actual = log[["actual_u", "actual_v"]]
+    assert np.max(np.abs(actual[late])) > 0.0  # the hull moves through the water: the current

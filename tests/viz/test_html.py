@@ -776,7 +776,8 @@ def test_run_html_writes_a_working_replay_for_every_bundled_mission(
     assert replay.stat().st_size < 5 * MB
     opened = open_replay(replay)
     _no_errors(opened)
-    assert opened.page.evaluate("uvmsReplay.range()")[1] == pytest.approx(25.0)
+    duration = sim.load_mission(name).duration
+    assert opened.page.evaluate("uvmsReplay.range()")[1] == pytest.approx(duration)
 
 
 # -- the mission's extras ----------------------------------------------------------------------
