@@ -417,7 +417,8 @@ def _disturbance_section(data: Data) -> list[str]:
         "",
         f"* **Stayed bounded: {sum(r['bounded'] for r in records)} / {len(records)}** (as in "
         "section 2; with sensor noise the rebuilt stack is that of the measured q, the "
-        "seeded noise drawn again). **Succeeded (grasper within 1 cm to the end): "
+        "seeded noise drawn again). **Succeeded (the summary's success: every task met, the "
+        "grasper within 1 cm at the end): "
         f"{sum(r['success'] for r in records)} / {len(records)}**; {ok} / {judged} runs "
         "ended as expected where the case alone says how (`none`, and the currents: a P "
         "loop keeps an offset |c| / k2).",
@@ -496,6 +497,13 @@ def _disturbance_findings(records: list[Data]) -> list[str]:
         lines.append(
             "* Saturation (uniform scaling) slows the mission but keeps the priority order; it "
             "succeeds within the 25 s."
+        )
+    elif not any(of("saturation", "success")):
+        lines.append(
+            "* Saturation (uniform scaling) slows the mission but keeps the priority order: the "
+            "grasper reaches the object within the 25 s, but the arm's pre-grasp "
+            "configuration (task 4, assigned last) is still more than its 1 deg tolerance "
+            "away at the end, and the summary says so (`task-not-met`)."
         )
     if all(of("stuck-waist", "success")) and not any(of("stuck-shoulder", "success")):
         lines.append(
