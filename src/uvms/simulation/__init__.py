@@ -2,7 +2,6 @@
 
 from uvms.simulation.activation import Activation
 from uvms.simulation.campaign import CampaignResult, run_campaign
-from uvms.simulation.integrate import kinematic_step
 from uvms.simulation.mission import (
     Mission,
     TaskSpec,
@@ -24,7 +23,6 @@ __all__ = [
     "Result",
     "TaskSpec",
     "bundled_missions",
-    "kinematic_step",
     "load_mission",
     "log_columns",
     "mission_from_dict",

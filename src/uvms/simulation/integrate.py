@@ -6,11 +6,10 @@ import math
 
 import numpy as np
 
-from uvms._validation import FloatArray, as_vector
-from uvms.errors import InputError
-from uvms.model.rotations import euler_from_rotation, rotation_from_euler, skew
+from uvms._validation import FloatArray
+from uvms.model.rotations import skew
 
-__all__ = ["clamp_joint_rates", "drift", "kinematic_step", "saturate", "se3_step"]
+__all__ = ["clamp_joint_rates", "drift", "saturate", "se3_step"]
 
 
 def se3_step(
@@ -96,33 +95,3 @@ def drift(p_world: FloatArray, current_world: FloatArray, dt: float) -> FloatArr
         The drifted ``p_world + c dt``.
     """
     return p_world + current_world * dt
-
-
-def kinematic_step(q: FloatArray, zeta: FloatArray, dt: float) -> FloatArray:
-    """The configuration after the system velocity ``zeta`` held for ``dt``: one step of the
-    kinematic model (``simulation.model = "kinematic"``), for a loop of your own.
-
-    The vehicle moves by :func:`se3_step` (the exact exponential map of SE(3), the attitude on
-    SO(3)), the joints by ``theta + dtheta dt``; no velocity or joint limit is applied.
-
-    Args:
-        q: (6+n,) ``[x, y, z, roll, pitch, yaw, theta_1..theta_n]``, m and rad.
-        zeta: (6+n,) ``[u, v, w, p, q, r, dtheta_1..dtheta_n]``, m/s and rad/s.
-        dt: Step, s (> 0).
-
-    Returns:
-        The new configuration (a new array; the Euler angles read out of the new attitude).
-
-    Raises:
-        InputError: Arrays of different or too short lengths, non-finite values, or ``dt`` not
-            a finite number > 0.
-    """
-    qv = as_vector(q, "q")
-    zv = as_vector(zeta, "zeta", qv.shape[0])
-    if qv.shape[0] < 6:
-        raise InputError(f"q: expected 6 + n values, got {qv.shape[0]}")
-    finite = isinstance(dt, int | float) and not isinstance(dt, bool) and math.isfinite(dt)
-    if not (finite and dt > 0):
-        raise InputError(f"dt: expected a step > 0 s, got {dt!r}")
-    p, R = se3_step(qv[:3], rotation_from_euler(qv[3:6]), zv[:6], float(dt))
-    return np.concatenate([p, euler_from_rotation(R), qv[6:] + zv[6:] * dt])
