@@ -238,7 +238,7 @@ def test_fig5_draws_every_task_of_the_mission_in_its_units() -> None:
     depth = shown[4].get_lines()[0].get_ydata()
     np.testing.assert_allclose(depth, run.log["err_depth_z"])
     # the limit's panel: each row's value (the vehicle's x, y, z), its bounds at +-1 m
-    x = next(line for line in shown[6].get_lines() if line.get_label() == "x")
+    x = next(line for line in shown[6].get_lines() if line.get_label() == "x in [-1, 1]")
     np.testing.assert_allclose(x.get_ydata(), run.log["x"], atol=1e-12)
     levels = {round(float(line.get_ydata()[0]), 9) for line in shown[6].get_lines()[3:9]}
     assert {-1.0, 1.0, -0.8, 0.8} <= levels  # bounds and the buffer's inner edges

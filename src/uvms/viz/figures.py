@@ -40,7 +40,13 @@ from uvms.viz.common import (
     time_axis,
 )
 from uvms.viz.compare import compare_figure
-from uvms.viz.limits import VIOLATION_COLOR, draw_limit, limit_in_file_units, unit_label
+from uvms.viz.limits import (
+    LEGEND_X,
+    VIOLATION_COLOR,
+    draw_limit,
+    limit_in_file_units,
+    unit_label,
+)
 from uvms.viz.scene import (
     VEHICLE_SIZE_M,
     box_faces,
@@ -380,9 +386,12 @@ def figure_task_errors_per_task(result: Result) -> Figure:
         time_axis(ax, t)
         if k + ncols < len(panels):
             ax.set_xlabel("")
-        legend_outside(ax, fontsize=7.5)
-    for ax in axes[len(panels) :]:
+        legend_outside(ax, LEGEND_X if task.is_inequality else 1.01, fontsize=7.5)
+    for k, ax in enumerate(axes[len(panels) :], start=len(panels)):
         ax.set_visible(False)
+        if k >= ncols:  # the panel above an empty place is the last of its column
+            axes[k - ncols].tick_params(labelbottom=True)
+            axes[k - ncols].set_xlabel(TIME_LABEL)
     fig.suptitle("Fig. 5 — Errors of tasks  (σ_d − σ), limits against their bounds")
     return fig
 

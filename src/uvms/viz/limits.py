@@ -33,10 +33,12 @@ if TYPE_CHECKING:
     from uvms.simulation.result import Result
 
 __all__ = [
+    "LEGEND_X",
     "MAX_VALUE_ROWS",
     "VIOLATION_COLOR",
     "draw_limit",
     "draw_worst_margin",
+    "interval_text",
     "limit_in_file_units",
     "limit_range",
     "limit_values",
@@ -97,6 +99,15 @@ def limit_values(result: Result, task: Task) -> tuple[NDArray[np.int64], FloatAr
     return rows, values
 
 
+def interval_text(lower: float, upper: float) -> str:
+    """``[lo, hi]`` of a row's bounds for its legend (a bound off the plot is still named)."""
+
+    def text(v: float) -> str:
+        return "-inf" if v == -math.inf else ("inf" if v == math.inf else f"{v:.4g}")
+
+    return f"[{text(lower)}, {text(upper)}]"
+
+
 def limit_range(
     values: FloatArray, lower: FloatArray, upper: FloatArray, buffer: FloatArray
 ) -> tuple[float, float]:
@@ -113,10 +124,15 @@ def limit_range(
     return lo - pad, hi + pad
 
 
+#: Where a limit panel's legend starts, in axes coordinates: beyond its activation axis.
+LEGEND_X = 1.13
+
+
 def draw_limit(ax: Axes, result: Result, task: Task, colors: Sequence[str]) -> None:
-    """One limit on ``ax``: each bounded row's value (its colour), its bounds (solid), the
-    inner edge of its buffer (dashed) and where it was violated (red); its activations on a
-    right-hand axis (dotted, 0 to 1)."""
+    """One limit on ``ax``: each bounded row's value (its colour, its bounds in its legend
+    label), its bounds (solid), the inner edge of its buffer (dashed) and where it was
+    violated (red); its activations on a right-hand axis (dotted, 0 to 1). Its legend goes
+    beyond that axis (:data:`LEGEND_X`)."""
     rows, values = limit_values(result, task)
     lower, upper, buffer = limit_in_file_units(task)
     t = result.log["t"]
@@ -126,7 +142,8 @@ def draw_limit(ax: Axes, result: Result, task: Task, colors: Sequence[str]) -> N
     for k in shown:
         color = colors[k % len(colors)]
         v = values[:, k]
-        ax.plot(t[rows], v, color=color, label=component_label(task.components[k], joint_names))
+        label = component_label(task.components[k], joint_names)
+        ax.plot(t[rows], v, color=color, label=f"{label} in {interval_text(lower[k], upper[k])}")
         for bound, inner in ((lower[k], lower[k] + buffer[k]), (upper[k], upper[k] - buffer[k])):
             if np.isfinite(bound):
                 ax.axhline(bound, color=color, linewidth=1.1, alpha=0.9)

@@ -162,9 +162,9 @@ def row_colors(n: int) -> tuple[str, ...]:
     return JOINT_COLORS + tuple(mpl.colors.to_hex(c) for c in hues)
 
 
-def legend_outside(ax: Axes, **options: Any) -> None:
-    """The axes' legend to the right of its plotting area, never over the curves (no legend
-    when nothing is labelled)."""
+def legend_outside(ax: Axes, x: float = 1.01, **options: Any) -> None:
+    """The axes' legend to the right of its plotting area (from ``x``, axes coordinates),
+    never over the curves (no legend when nothing is labelled)."""
     handles, labels = ax.get_legend_handles_labels()
     if handles:
-        ax.legend(handles, labels, loc="center left", bbox_to_anchor=(1.01, 0.5), **options)
+        ax.legend(handles, labels, loc="center left", bbox_to_anchor=(x, 0.5), **options)

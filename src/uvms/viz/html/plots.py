@@ -20,7 +20,13 @@ from uvms.simulation.outcome import SWITCH_THRESHOLD, row_units
 from uvms.tasks import Task
 from uvms.viz.common import component_label, is_angular
 from uvms.viz.html.arrays import encode_array
-from uvms.viz.limits import limit_in_file_units, limit_range, limit_values, unit_label
+from uvms.viz.limits import (
+    interval_text,
+    limit_in_file_units,
+    limit_range,
+    limit_values,
+    unit_label,
+)
 from uvms.viz.style import GRASPER_COLOR, METHOD_COLORS, VEHICLE_COLOR, row_colors
 
 if TYPE_CHECKING:
@@ -175,9 +181,9 @@ def _limit_panel(
         joint_names = result.mission.robot.joint_names
         shown = [k for k in range(task.dim) if np.isfinite(lower[k]) or np.isfinite(upper[k])]
         for k in shown:
-            item = _series(
-                0, component_label(task.components[k], joint_names), colors[k], values[:, k]
-            )
+            name = component_label(task.components[k], joint_names)
+            name += f" in {interval_text(lower[k], upper[k])}"
+            item = _series(0, name, colors[k], values[:, k])
             if own_t is not None:
                 item["t"] = encode_array(own_t, "f64")
             series.append(item)
