@@ -20,7 +20,6 @@ from uvms.errors import ConfigError, InputError
 from uvms.simulation.mission import mission_from_dict
 from uvms.simulation.trajectory import Trajectory, pchip_slopes, read_trajectory_csv
 
-
 MISSIONS = Path(str(resources.files("uvms") / "data" / "missions"))
 
 

@@ -3,7 +3,8 @@
 Two measurements, written to ``tools/integral/results.json`` and rendered as the tables of
 docs/campaigns.md, "Integral action" (between the markers below):
 
-1. the bundled campaign, ``.venv/bin/uvms campaign paper-grasp-campaign --runs 1000 --seed 1``, before
+1. the bundled campaign,
+   ``.venv/bin/uvms campaign paper-grasp-campaign --runs 1000 --seed 1``, before
    (the same file with task 2's ``ki`` and ``integral_limit`` removed: proportional feedback
    only, as uvms shipped it), after (the bundled file), and two alternatives (``ki = 0.5``;
    no integral but the current estimate, ``time_constant_s = 1``): success rate, runs that

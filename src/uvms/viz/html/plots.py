@@ -323,8 +323,8 @@ def switch_groups(results: Sequence[Result], labels: Sequence[str]) -> list[dict
                     row = col.removeprefix(f"act_{spec.task.name}_")
                     by_times.setdefault(times, []).append(row)
                     first_on[(i, times)] = events[0][1]
-            for times, rows in by_times.items():
-                found.setdefault((i, times, tuple(rows)), []).append(r)
+            for times, names in by_times.items():
+                found.setdefault((i, times, tuple(names)), []).append(r)
     tasks = results[0].mission.tasks
     groups = []
     for (i, times, rows), in_runs in sorted(found.items(), key=lambda g: (g[0][1][0], g[0][0])):
