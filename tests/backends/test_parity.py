@@ -420,14 +420,41 @@ NOT_SIMULATION = {
     "success.limits": "what success is: read by the summary only",
     "success.by_s": "what success is: read by the summary only",
     "success.tracking_after_s": "when the tracking metrics start: read by the summary only",
-    # Until the mission loop evaluates trajectories, both backends refuse them by name
-    # (uvms.simulation.engine): there is nothing to compare yet.
-    "tasks[].trajectory.times_s": "refused by both mission loops for now (the engine's guard)",
-    "tasks[].trajectory.points": "refused by both mission loops for now (the engine's guard)",
-    "tasks[].trajectory.csv": "refused by both mission loops for now (the engine's guard)",
 }
 
 Edit = Callable[[], list[dict[str, Any]]]
+
+
+TRAJECTORY_CSV = DATA / "heading_trajectory.csv"
+
+
+def _with_trajectories(profile: bool = False) -> dict[str, Any]:
+    """The paper mission with a trajectory on its heading, a depth and the joints (an angle
+    wrapped, a length, n rows), waypoints inside and beyond the run; ``profile``: blended in."""
+    blend = {"profile": {"shape": "quintic", "duration_s": 0.3}} if profile else {}
+    joints = [[0.0, 0.0, 0.0, 0.0], [1.0, 2.0, -1.0, 0.5], [2.0, 4.0, -3.0, 1.0]]
+    return paper(
+        tasks=[
+            {
+                "type": "heading",
+                "k1": 1.0,
+                "trajectory": {"times_s": [0.0, 0.25, 0.5], "points": [[0.0], [3.0], [8.0]]},
+                **blend,
+            },
+            *paper()["tasks"][1:3],
+            {
+                "type": "depth",
+                "k1": 1.0,
+                "trajectory": {"times_s": [0.1, 2.0], "points": [[0.0], [0.4]]},
+            },
+            {
+                "type": "joint_configuration",
+                "k1": 1.0,
+                "trajectory": {"times_s": [0.0, 0.3, 0.45], "points": joints},
+                **blend,
+            },
+        ]
+    )
 
 
 def _tasks_with(**spec: Any) -> list[dict[str, Any]]:
@@ -638,6 +665,16 @@ VARIATIONS: dict[str, Edit] = {
                 "current_variation": {"amplitude_m_s": [0.02, 0.01, 0.0], "period_s": 0.5},
             },
         ),
+    ],
+    "tasks[].trajectory.times_s": lambda: [_with_trajectories()],
+    "tasks[].trajectory.points": lambda: [_with_trajectories(profile=True)],
+    "tasks[].trajectory.csv": lambda: [
+        paper(
+            tasks=[
+                {"type": "heading", "k1": 1.0, "trajectory": {"csv": str(TRAJECTORY_CSV)}},
+                *paper()["tasks"][1:],
+            ]
+        )
     ],
     "tasks[].profile.shape": lambda: (
         [paper(tasks=[{**t, "profile": {"shape": "step"}} for t in paper()["tasks"]])]

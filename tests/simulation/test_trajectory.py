@@ -285,3 +285,59 @@ def test_a_trajectory_following_the_object_is_refused() -> None:
     with pytest.raises(ConfigError, match="give trajectory or target, not both") as info:
         mission_from_dict(data)
     assert info.value.key == "tasks[1].target"
+
+
+# -- in a run -----------------------------------------------------------------------------
+
+
+def _tracking(k1: float, backend: str = "auto") -> Any:
+    import uvms
+
+    data = {
+        "name": "track",
+        "dt_s": 0.05,
+        "duration_s": 30.0,
+        "initial": {"position_m": [0.0, 0.0, 1.0]},
+        "tasks": [
+            {
+                "type": "vehicle_position",
+                "k1": k1,
+                "k2": 1.0,
+                "trajectory": {
+                    "times_s": [0, 10, 20, 30],
+                    "points": [[0, 0, 1], [2, 0, 1], [2, 1.5, 1.2], [0, 1.5, 1.2]],
+                },
+            },
+            {"type": "heading", "target_deg": [0.0]},
+        ],
+        "success": {"tracking_after_s": 2.0},
+    }
+    return uvms.simulate(mission_from_dict(data), backend=backend)
+
+
+def test_a_run_logs_the_error_to_the_spline_and_feeds_its_rate_forward() -> None:
+    fed, lagging = _tracking(1.0), _tracking(0.0)
+    traj = fed.mission.tasks[0].trajectory
+    assert traj is not None
+    value, _ = traj.evaluate(fed.log["t"])
+    cols = [f"err_vehicle_position_{c}" for c in "xyz"]
+    np.testing.assert_allclose(fed.log[cols], value - fed.log[["x", "y", "z"]], atol=1e-12)
+    record, lag = fed.summary["tasks"]["vehicle_position"], lagging.summary["tasks"]
+    assert max(record["tracking_max_error"]) < 3e-3  # m: k1 = 1 follows the path
+    assert max(lag["vehicle_position"]["tracking_max_error"]) > 0.1  # k1 = 0 lags |v| / k2
+    assert record["tracking_after_s"] == 2.0
+
+
+def test_the_tracking_metrics_are_the_log_s_errors_after_the_settle_time() -> None:
+    result = _tracking(0.0)
+    t = result.log["t"]
+    err = result.log[[f"err_vehicle_position_{c}" for c in "xyz"]][t >= 2.0]
+    record = result.summary["tasks"]["vehicle_position"]
+    np.testing.assert_allclose(record["tracking_rms_error"], np.sqrt(np.mean(err**2, axis=0)))
+    np.testing.assert_allclose(record["tracking_max_error"], np.max(np.abs(err), axis=0))
+
+
+def test_both_backends_run_a_trajectory_alike() -> None:
+    ref, fast = _tracking(1.0, "numpy"), _tracking(1.0, "numba")
+    assert (ref.summary["backend"], fast.summary["backend"]) == ("numpy", "numba")
+    assert float(np.max(np.abs(ref.log.data - fast.log.data))) <= 1e-9

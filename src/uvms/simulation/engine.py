@@ -59,21 +59,6 @@ def available_backends() -> list[str]:
     return sorted(_FACTORIES)
 
 
-def _check_wired(mission: Mission) -> None:
-    """Refuse what the mission loops do not run yet (named, never a silent static target).
-
-    Raises:
-        UnsupportedError: A task with a trajectory (``tasks[].trajectory``): its schema,
-            interpolation and summary metrics are in place, its evaluation in the loop is not.
-    """
-    for i, spec in enumerate(mission.tasks):
-        if getattr(spec, "trajectory", None) is not None:
-            raise UnsupportedError(
-                f"tasks[{i}].trajectory: the mission loop does not evaluate trajectories yet "
-                "(uvms.simulation.trajectory); give a target instead"
-            )
-
-
 def open_runner(mission: Mission, backend: str = "auto") -> Runner:
     """The runner of ``mission`` on ``backend`` (module docstring).
 
@@ -83,7 +68,6 @@ def open_runner(mission: Mission, backend: str = "auto") -> Runner:
             is not installed.
     """
     check_backend(backend)
-    _check_wired(mission)
     if backend != "auto":
         return _factory(backend)(mission)
     try:

@@ -366,7 +366,7 @@ class StreamingSummary:
             tasks[tracker.task.name] = record
             if record["required"] and not record["met"]:
                 why = tracker.unmet(record, assigned, rule.by_s)
-                if tracker.task.name == self._grasp and assigned:  # where the grasper ended
+                if tracker.task.name == self._grasp and "(final error" in why:  # and where
                     why = (
                         f"{why[:-1]}; final distance to the object {self._last_dist:.4f} m, "
                         f"closest {self._min_dist:.4f} m)"

@@ -7,10 +7,11 @@ One control step of a mission (:mod:`uvms.simulation.loop` lists it) is, here:
   are noisy), then :func:`refer` -- each task's assignment (latching: it keeps its value at
   assignment and the time), its reference ``sigma_d``, ``sigma_dot_d`` along its profile
   (a straight line, or the SO(3) geodesic for an orientation; a moving object's position as
-  the target of the tasks that follow it), its activation ``alpha`` (the transition's raised
-  cosine, the release), the current observer's update, the integral terms ``ki I`` and the
-  velocity box of the step (the velocity limits, and the joint rates that keep the joints in
-  their ranges);
+  the target of the tasks that follow it, a trajectory's point and rate as the target of a
+  task that has one, :func:`.trajectory.trajectory_at`), its activation ``alpha`` (the
+  transition's raised cosine, the release), the current observer's update, the integral terms
+  ``ki I`` and the velocity box of the step (the velocity limits, and the joint rates that
+  keep the joints in their ranges);
 - the solve: the compiled :func:`.step.solve`, or the NumPy reference controller (the
   ``"numpy"`` backend: :class:`.loop.ReferenceSolveRunner`), which writes the same outputs;
 - :func:`control_post`, after it: the velocity limits (priority-keeping per level, or uvms
@@ -72,6 +73,7 @@ from uvms.backends.numba.rotations import (
 from uvms.backends.numba.saturation import saturate_levels
 from uvms.backends.numba.step import evaluate
 from uvms.backends.numba.tasks import task_error
+from uvms.backends.numba.trajectory import trajectory_at
 from uvms.backends.numba.views import fview, fview2, iview
 
 __all__ = ["activation_level", "control_post", "control_pre", "geodesic", "log_control", "refer"]
@@ -228,6 +230,17 @@ def refer(md, st, sc, fp, ip, w, t, qm, joints):  # type: ignore[no-untyped-def]
             else:
                 sc.trg[r] = target[r]
                 sc.trate[r] = 0.0
+        k0 = md.traj[i]
+        if k0 >= 0:  # a trajectory: its point and rate at t (uvms.simulation.trajectory)
+            k1 = k0 + md.traj_n[i]
+            trajectory_at(
+                md.traj_t[k0:k1],
+                md.traj_p[k0:k1, : b - a],
+                md.traj_m[k0:k1, : b - a],
+                t,
+                sc.trg[a:b],
+                sc.trate[a:b],
+            )
         if st.active[i] != 0:
             s, s_dot = profile_timing(
                 md.prof_code[i], md.prof_param[i, 0], md.prof_param[i, 1], t - st.activated[i]

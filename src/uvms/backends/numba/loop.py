@@ -456,7 +456,7 @@ class _OpaqueTasks:
                 md.prof_code[i], md.prof_param[i, 0], md.prof_param[i, 1], t - st.activated[i]
             )
             start = st.start[rows].copy()
-            if md.moving and spec.follows_object:
+            if (md.moving and spec.follows_object) or spec.trajectory is not None:
                 ref = spec.task.reference(start, s, s_dot, sc.trg[rows], sc.trate[rows])
             else:
                 ref = spec.task.reference(start, s, s_dot)
@@ -476,7 +476,7 @@ class _OpaqueTasks:
             if bounds is not None:
                 row[cols] = margin(task.value(true), bounds[0], bounds[1])
             elif st.active[i] != 0:
-                following = r.md.moving and spec.follows_object
+                following = (r.md.moving and spec.follows_object) or spec.trajectory is not None
                 row[cols] = task.error(true, sc.trg[rows].copy() if following else None)
             else:
                 row[cols] = 0.0

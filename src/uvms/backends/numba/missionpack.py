@@ -103,6 +103,11 @@ MissionData = record(
         Field("prof_code", "i", ("nt",), "each task's profile shape (profiles.PROF_*)"),
         Field("prof_param", "f", ("nt", 2), "its duration (s) and acceleration fraction"),
         Field("follow", "i", ("mt",), "per row, the object coordinate it follows (-1: none)"),
+        Field("traj", "i", ("nt",), "each task's first waypoint in traj_t (-1: no trajectory)"),
+        Field("traj_n", "i", ("nt",), "its number of waypoints"),
+        Field("traj_t", "f", ("nw",), "the waypoints' times, every trajectory in turn, s"),
+        Field("traj_p", "f", ("nw", "wd"), "their points, task units (the first dim columns)"),
+        Field("traj_m", "f", ("nw", "wd"), "the spline's slopes there, task units per s"),
         Field("ki", "f", ("mt",), "each row's integral gain (0: none)"),
         Field("ilim", "f", ("mt",), "each row's integral bound (inf: none)"),
         Field("col_q", "i", (), "log column of q"),
@@ -196,6 +201,31 @@ def _drift(mission: Mission) -> tuple[int, np.ndarray, np.ndarray, float]:
     return DRIFT_VARYING, current, ampl, float(dist.variation_period)
 
 
+def _trajectories(mission: Mission) -> dict[str, np.ndarray]:
+    """The tasks' trajectories (:class:`uvms.simulation.trajectory.Trajectory`) as the
+    ``traj*`` fields: every trajectory's waypoints in turn, its points and slopes in the first
+    ``dim`` columns of arrays as wide as the widest task."""
+    specs = mission.tasks
+    trajs = [s.trajectory for s in specs]
+    width = max([1] + [t.dim for t in trajs if t is not None])
+    total = sum(t.times.shape[0] for t in trajs if t is not None)
+    first = np.full(len(specs), -1, dtype=np.int64)
+    count = np.zeros(len(specs), dtype=np.int64)
+    times = np.zeros(total)
+    points, slopes = np.zeros((total, width)), np.zeros((total, width))
+    k = 0
+    for i, traj in enumerate(trajs):
+        if traj is None:
+            continue
+        size = traj.times.shape[0]
+        first[i], count[i] = k, size
+        times[k : k + size] = traj.times
+        points[k : k + size, : traj.dim] = traj.points
+        slopes[k : k + size, : traj.dim] = traj.slopes
+        k += size
+    return {"traj": first, "traj_n": count, "traj_t": times, "traj_p": points, "traj_m": slopes}
+
+
 def pack_mission_problem(mission: Mission, opaque: bool = False) -> Packed:
     """The control problem of ``mission`` packed (:func:`.pack.pack_problem`): for its task
     stack only when its method's solve is not compiled (``"hqp"``); ``opaque``: a task
@@ -223,7 +253,15 @@ def pack_mission(mission: Mission, packed: Packed, layout: LogLayout) -> Mission
     robot = mission.robot
     tasks = [s.task for s in mission.tasks]
     n, dof, nt, mt = robot.n_joints, robot.dof, len(tasks), packed.m_total
-    sizes = {"n": n, "dof": dof, "nt": nt, "mt": mt}
+    trajectories = _trajectories(mission)
+    sizes = {
+        "n": n,
+        "dof": dof,
+        "nt": nt,
+        "mt": mt,
+        "nw": trajectories["traj_t"].shape[0],
+        "wd": trajectories["traj_p"].shape[1],
+    }
     dist = mission.disturbances
     drift, current, ampl, period = _drift(mission)
     follow = np.full(mt, -1, dtype=np.int64)
@@ -272,6 +310,7 @@ def pack_mission(mission: Mission, packed: Packed, layout: LogLayout) -> Mission
             dtype=np.float64,
         ).reshape(nt, 2),
         follow=follow,
+        **trajectories,
         ki=ki,
         ilim=ilim,
         col_q=layout.q.start,
