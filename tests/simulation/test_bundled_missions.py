@@ -202,3 +202,31 @@ def test_station_keeping_holds_the_station_in_the_current_as_its_summary_says() 
     assert s["limits"]["altitude"]["held"] and s["limits"]["altitude"]["min_margin"] >= 0.0
     actual = log[["actual_u", "actual_v"]]
     assert np.max(np.abs(actual[late])) > 0.0  # the hull moves through the water: the current
+
+
+def test_the_inspection_pass_tracks_its_path_under_its_limits_as_its_summary_says() -> None:
+    result = run("bluerov-inspection")
+    s, log = result.summary, result.log
+    assert s["success"] is True, s["failure_reason"]
+    assert result.mission.has_object is False
+    probe = s["tasks"]["probe"]
+    assert probe["tracking_after_s"] == 8.0 and max(probe["tracking_max_error"]) < 2e-3  # m
+    traj = result.mission.tasks[3].trajectory
+    assert traj is not None
+    t = log["t"]
+    reference, _ = traj.evaluate(t)
+    late = t >= 8.0
+    grasper = log[["grasper_x", "grasper_y", "grasper_z"]]
+    assert np.max(np.abs(grasper[late] - reference[late])) < 2e-3  # the log agrees
+    seabed = result.mission.seabed
+    assert seabed is not None
+    assert all(seabed.altitude(p) > 0.65 for p in grasper[late])  # the stand-off, 0.7 m
+    vehicle = s["limits"]["vehicle_altitude"]
+    assert vehicle["held"] and vehicle["min_margin"] < 0.1  # met on the way, and held
+    assert all(record["held"] for record in s["limits"].values()) and s["chattering"] == []
+
+
+def test_the_inspection_pass_under_the_augmented_method_tells_its_chattering() -> None:
+    s = run("bluerov-inspection", "augmented").summary
+    assert s["success"] is False and s["failure_reason"].startswith("task not met: probe")
+    assert [(c["task"], c["row"]) for c in s["chattering"]] == [("vehicle_altitude", "h")]

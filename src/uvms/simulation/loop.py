@@ -15,7 +15,8 @@ runners follow the protocol :class:`Runner` and differ only in the priority solv
    (``+ ki I_i`` with integral action, :mod:`uvms.simulation.observer`) and solve it
    with the mission's priority method (a task whose target is a moving object has
    ``sigma_d = sigma_0 + s (p_obj(t) - sigma_0)`` and its exact rate
-   ``s_dot (p_obj - sigma_0) + s v_obj``);
+   ``s_dot (p_obj - sigma_0) + s v_obj``; a task with a trajectory the same with its spline's
+   point ``p(t)`` and rate ``p'(t)``, :mod:`uvms.simulation.trajectory`);
 4. keep zeta within the velocity box (the velocity limits, and the joint rates that keep the
    joints in their ranges): by default each level's increment scaled in priority order
    (``[limits] saturation = "levels"``, :mod:`uvms.control.saturation`), or uvms 0.1's one

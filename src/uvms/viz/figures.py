@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 
 from uvms.errors import InputError
 from uvms.simulation.outcome import row_units
+from uvms.simulation.trajectory import Trajectory
 from uvms.tasks import (
     GrasperPose,
     GrasperPosition,
@@ -28,6 +29,7 @@ from uvms.tasks import (
     RollPitch,
     Task,
     VehicleAttitude,
+    VehiclePosition,
 )
 from uvms.viz.common import (
     assigned_at,
@@ -179,6 +181,7 @@ def figure_path(result: Result) -> Figure:
         alpha=0.35,
         label="paths projected on the floor",
     )
+    _draw_paths(ax, result)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 0.95), fontsize=8)
     ax.set_title("Fig. 3 — Motion path and start/end states (world frame, NED)")
     fig.suptitle(mission_title(result), fontsize=9, fontweight="normal", color="#555555")
@@ -187,15 +190,20 @@ def figure_path(result: Result) -> Figure:
 
 def figure_grasper(result: Result) -> Figure:
     """Fig. 4: the grasper position x, y, z vs time, the object's coordinates dashed (when the
-    mission has an object)."""
+    mission has an object), or a grasper trajectory's reference dashed (when its grasper task
+    has one)."""
     log = result.log
     t = log["t"]
     gr = log[["grasper_x", "grasper_y", "grasper_z"]]
     obj = result.mission.object_position
+    path = _trajectory_of(result, GrasperPosition)
+    reference = None if path is None else path.evaluate(t)[0]
     fig = new_figure(7.6, 4.4)
     ax = fig.add_subplot()
     for i, (axis, color) in enumerate(zip("xyz", XYZ_COLORS, strict=True)):
         ax.plot(t, gr[:, i], color=color, label=f"grasper {axis}")
+        if reference is not None:
+            ax.plot(t, reference[:, i], color=color, ls="--", lw=1.1, label=f"reference {axis}")
         if not result.mission.has_object:
             continue
         ax.axhline(
@@ -221,6 +229,29 @@ def figure_grasper(result: Result) -> Figure:
     ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.suptitle(mission_title(result), fontsize=9, fontweight="normal", color="#555555")
     return fig
+
+
+def _trajectory_of(result: Result, kind: type[Task]) -> Trajectory | None:
+    """The trajectory of the mission's first task of ``kind`` that has one, or ``None``."""
+    for spec in result.mission.tasks:
+        if isinstance(spec.task, kind) and spec.trajectory is not None:
+            return spec.trajectory
+    return None
+
+
+def _draw_paths(ax: Any, result: Result) -> None:
+    """Fig. 3: the path of each position task with a trajectory (its spline, dotted, and its
+    waypoints), in the colour of what follows it."""
+    for kind, color, who in (
+        (GrasperPosition, GRASPER_COLOR, "grasper"),
+        (VehiclePosition, VEHICLE_COLOR, "vehicle"),
+    ):
+        traj = _trajectory_of(result, kind)
+        if traj is None:
+            continue
+        dense = traj.evaluate(np.linspace(traj.times[0], traj.times[-1], 400))[0]
+        ax.plot(*dense.T, color=color, linestyle=":", linewidth=1.6, label=f"{who} reference path")
+        ax.scatter(*traj.points.T, color=color, marker="D", s=22, label=f"{who} waypoints")
 
 
 @dataclass(frozen=True)

@@ -31,6 +31,8 @@ __all__ = [
     "vehicle_box_corners",
 ]
 
+#: The task types whose values are world positions (their waypoints are drawn in the scene).
+_WORLD_POSITIONS = ("grasper_position", "vehicle_position")
 #: Drawn vehicle box: length (body x), width (body y), height (body z), m.
 VEHICLE_SIZE_M = (0.8, 0.5, 0.3)
 
@@ -92,6 +94,9 @@ def scene_limits(result: Result, margin: float = 0.45) -> tuple[FloatArray, Floa
     pts = [log[["x", "y", "z"]], log[["grasper_x", "grasper_y", "grasper_z"]]]
     if result.mission.has_object:
         pts.append(result.mission.object_position[None, :])
+    for spec in result.mission.tasks:  # a position task's waypoints (world frame, m)
+        if spec.trajectory is not None and spec.task.type_name in _WORLD_POSITIONS:
+            pts.append(spec.trajectory.points)
     allp = np.vstack(pts)
     lo = allp.min(axis=0) - margin
     hi = allp.max(axis=0) + margin
