@@ -36,7 +36,7 @@ def test_the_json_covers_every_method_mission_and_at_least_500_campaign_runs(
     for method, agg in campaign["methods"].items():
         expected = campaign["hqp_runs"] if method == "hqp" else campaign["runs"]
         assert agg["runs"] == expected, method
-    assert data["command"].startswith("nice -n 10 python tools/limits/measure.py")
+    assert data["command"].startswith("nice -n 10 .venv/bin/python tools/limits/measure.py")
 
 
 def test_rendering_changes_with_the_numbers(measure: ModuleType) -> None:

@@ -26,12 +26,13 @@ between the markers, are rendered from that JSON.
 
 Usage::
 
-    nice -n 10 python tools/limits/measure.py --runs 500 --seed 0   # measure, write JSON + doc
-    nice -n 19 python tools/limits/measure.py --hqp-update 500 --jobs 2
+    nice -n 10 .venv/bin/python tools/limits/measure.py --runs 500 --seed 0
+        # measure, write the JSON and the doc
+    nice -n 19 .venv/bin/python tools/limits/measure.py --hqp-update 500 --jobs 2
         # re-measure only "hqp" on the first 500 draws of the JSON's campaign (same seed, same
         # draws), in 2 processes, and merge it into the JSON + doc
-    python tools/limits/measure.py --render                         # JSON -> doc only
-    python tools/limits/measure.py --check                          # doc == render(JSON)?
+    .venv/bin/python tools/limits/measure.py --render   # JSON -> doc only
+    .venv/bin/python tools/limits/measure.py --check    # doc == render(JSON)?
 """
 
 from __future__ import annotations
@@ -221,7 +222,7 @@ def measure(runs: int, hqp_runs: int, seed: int) -> dict[str, Any]:
         campaign[method] = aggregate(records)
         print(f"campaign {method}: done ({time.perf_counter() - start:.0f} s)", file=sys.stderr)
     return {
-        "command": f"nice -n 10 python tools/limits/measure.py --runs {runs} --hqp-runs "
+        "command": f"nice -n 10 .venv/bin/python tools/limits/measure.py --runs {runs} --hqp-runs "
         f"{hqp_runs} --seed {seed}",
         "date": datetime.date.today().isoformat(),
         "uvms": uvms.__version__,
@@ -259,7 +260,7 @@ def update_hqp(data: dict[str, Any], hqp_runs: int, jobs: int) -> dict[str, Any]
     out["campaign"]["hqp_runs"] = hqp_runs
     out["campaign"]["methods"]["hqp"] = aggregate(records)
     out["hqp_update"] = {
-        "command": f"nice -n 19 python tools/limits/measure.py --hqp-update {hqp_runs} "
+        "command": f"nice -n 19 .venv/bin/python tools/limits/measure.py --hqp-update {hqp_runs} "
         f"--jobs {jobs}",
         "date": datetime.date.today().isoformat(),
         "wall_time_s": round(time.perf_counter() - start, 1),
