@@ -311,8 +311,14 @@ def test_a_second_run_replaces_the_whole_folder(
 @folders
 @pytest.mark.parametrize(
     "options",
-    [["--figures"], ["--replay"], ["--figures", "--replay"], ["--replay", "--no-figures"]],
-    ids=["figures", "replay", "both", "replay-no-figures"],
+    [
+        ["--figures"],
+        ["--replay"],
+        ["--figures", "--replay"],
+        ["--replay", "--no-figures"],
+        ["--format", "svg"],
+    ],
+    ids=["figures", "replay", "both", "replay-no-figures", "format"],
 )
 def test_stream_refuses_figures_and_replay_in_one_line(
     tmp_path: Path,
@@ -327,6 +333,28 @@ def test_stream_refuses_figures_and_replay_in_one_line(
     )
     assert code == 2
     assert "--stream" in _one_error_line(err)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("fmt", ["svg", "pdf"])
+def test_format_writes_the_figures_in_that_format(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], fmt: str
+) -> None:
+    out = tmp_path / "out"
+    code, _, err = _main(capsys, "run", str(_good(tmp_path)), "--format", fmt, "--out", str(out))
+    assert code == 0, err
+    figures = sorted(p.name for p in out.iterdir() if p.name.startswith("fig"))
+    assert figures == [
+        f"fig{k}.{fmt}" for k in ("3_path", "4_grasper", "5_task_errors", "6_configuration")
+    ]
+
+
+def test_an_unknown_format_is_a_one_line_usage_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    code, _, err = _main(capsys, "run", str(_good(tmp_path)), "--format", "gif", "--out", str(out))
+    assert code == 2 and "'gif' is not one of 'png', 'svg', 'pdf'" in _one_error_line(err)
     assert not out.exists()
 
 

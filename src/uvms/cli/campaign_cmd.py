@@ -9,12 +9,12 @@ from typing import Any
 import click
 
 from uvms.cli.main import default_folder, fail, one_line
+from uvms.cli.options import format_option
 from uvms.control.priority import METHODS
 from uvms.io.atomic import OutputFolder
 from uvms.simulation.campaign import CONNECT_TIMEOUT_S, MAX_RUNS, CampaignResult, run_campaign
 from uvms.simulation.mission import LONG_MISSION_STEPS, load_mission
 from uvms.viz.save import write_campaign
-from uvms.viz.style import FORMATS
 
 #: Suffix of the default output folder ``runs/<mission name>-campaign``.
 SUFFIX = "-campaign"
@@ -159,14 +159,7 @@ def campaign_table(result: CampaignResult) -> str:
     default=False,
     help=f"Run missions of more than {LONG_MISSION_STEPS:,} steps.",
 )
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(FORMATS),
-    default="png",
-    show_default=True,
-    help="File format of histogram.<fmt> (svg and pdf are vector graphics).",
-)
+@format_option("histogram.<fmt>")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 def campaign(
     mission: str,

@@ -17,6 +17,7 @@ import numpy as np
 
 from uvms.cli.compile_notice import ensure_compiled
 from uvms.cli.main import default_folder
+from uvms.cli.options import format_option
 from uvms.cli.run_cmd import check_log_memory
 from uvms.control.engines import BACKENDS
 from uvms.control.priority import METHODS
@@ -26,7 +27,6 @@ from uvms.simulation.mission import LONG_MISSION_STEPS, MODELS, load_mission
 from uvms.simulation.result import Result
 from uvms.simulation.simulate import simulate
 from uvms.simulation.summary import outcome
-from uvms.viz.style import FORMATS
 
 __all__ = ["compare", "comparison_columns", "comparison_rows", "markdown_table", "outcome"]
 
@@ -173,14 +173,7 @@ def markdown_table(
     default=False,
     help="Also write compare.html: the methods side by side in one interactive 3-D replay.",
 )
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(FORMATS),
-    default="png",
-    show_default=True,
-    help="File format of compare.<fmt> (and tracking.<fmt>): svg and pdf are vector graphics.",
-)
+@format_option("compare.<fmt> (and tracking.<fmt>)")
 @click.option(
     "--model",
     "models",

@@ -11,6 +11,7 @@ from tqdm import tqdm
 
 from uvms.cli.compile_notice import ensure_compiled
 from uvms.cli.main import default_folder
+from uvms.cli.options import format_option
 from uvms.control.engines import BACKENDS
 from uvms.control.priority import METHODS
 from uvms.io.atomic import OutputFolder
@@ -19,7 +20,6 @@ from uvms.simulation.mission import LONG_MISSION_STEPS, Mission, load_mission
 from uvms.simulation.result import log_columns
 from uvms.simulation.simulate import simulate
 from uvms.viz.save import write_result
-from uvms.viz.style import FORMATS
 
 DEFAULT_MISSION = "paper-grasp"
 
@@ -101,14 +101,7 @@ def check_log_memory(
     help="auto: the compiled backend when it supports the mission; numpy: the reference.",
 )
 @click.option("--figures/--no-figures", default=True, help="Write the paper's figures.")
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(FORMATS),
-    default="png",
-    show_default=True,
-    help="File format of the figures (svg and pdf are vector graphics).",
-)
+@format_option("the figures")
 @click.option(
     "--progress/--no-progress",
     default=None,
