@@ -100,6 +100,13 @@ def test_stepper_and_plant_reproduce_a_run_with_limits_a_current_ki_and_the_obse
     _assert_reproduces(mission, "numba")
 
 
+def test_stepper_and_plant_reproduce_a_run_of_trajectories() -> None:
+    from dataclasses import replace
+
+    mission = uvms.load_mission("bluerov-inspection")  # the probe's and heading's waypoints
+    _assert_reproduces(replace(mission, duration=8.0), "numba")
+
+
 def test_stepper_and_plant_reproduce_a_run_on_the_numpy_backend() -> None:
     mission = _mission("paper-grasp", 6.0, tasks={"grasper_position": {"ki": 0.5}})
     _assert_reproduces(mission, "numpy")
