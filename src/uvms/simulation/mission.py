@@ -262,6 +262,10 @@ class _ControlSchema(StrictModel):
     weights: list[Weight] | None = Field(default=None, description="diagonal of W, one per DOF")
     # An estimate of the ocean current, fed forward on the vehicle's velocity; none by default.
     current_observer: _CurrentObserverSchema | None = None
+    # "hqp" only (ignored by the other methods): inequality rows ramped by their activation,
+    # and the per-level regularization lambda (uvms.control.Controller; 0 = the exact hierarchy).
+    hqp_ramp: bool = False
+    hqp_regularization: Annotated[Num, Field(ge=0.0, le=10.0)] = 0.0
 
     @model_validator(mode="before")
     @classmethod
@@ -474,6 +478,8 @@ class Mission:
             summary, figures and replays leave the object out.
         success: What success is (:class:`uvms.simulation.success.SuccessSpec`; default:
             every equality task met at the end, no limit violated at any time).
+        hqp_ramp, hqp_regularization: ``"hqp"``'s options (:class:`uvms.Controller`); the
+            other methods ignore them.
     """
 
     name: str
@@ -502,6 +508,8 @@ class Mission:
     observer_time_constant: float | None = None
     has_object: bool = True
     success: SuccessSpec = field(default_factory=SuccessSpec)
+    hqp_ramp: bool = False
+    hqp_regularization: float = 0.0
 
     def __post_init__(self) -> None:
         tau = self.observer_time_constant
@@ -1154,6 +1162,8 @@ def mission_from_dict(
             ),
             has_object=obj is not None,
             success=success,
+            hqp_ramp=m.control.hqp_ramp,
+            hqp_regularization=float(m.control.hqp_regularization),
         )
     except ConfigError as exc:
         if exc.path is None and path is not None:

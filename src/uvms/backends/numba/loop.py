@@ -292,6 +292,8 @@ class NumpySolve:
             mission.damping,
             mission.weights,
             backend="numpy",
+            hqp_ramp=mission.hqp_ramp,
+            hqp_regularization=mission.hqp_regularization,
         )
         self._robot = mission.robot
         dof, nt, ip = packed.dof, packed.n_tasks, packed.ip
