@@ -163,6 +163,9 @@ LONG = {
     "--html": "a browser page: the replay tests write and open one",
     "compare": "five methods (one on the NumPy reference): about a minute",
     "uvms.backends.numba.warm": "compiles every kernel: minutes when cold",
+    "uvms serve": "a ROS 2 node on DDS (tests/ros2 run them on the loopback interface only)",
+    "uvms plant": "a ROS 2 node on DDS (tests/ros2 run them on the loopback interface only)",
+    "--bag": "a ROS 2 bag (tests/ros2 write and read them back)",
 }
 
 
@@ -230,20 +233,39 @@ def _page_files() -> dict[str, str]:
     return files
 
 
+def _shell_commands(code: str) -> list[str]:
+    """The commands of a shell block: its lines without prompts and comments, a command that
+    goes on over lines (an open quote, a trailing backslash) joined into one."""
+    out: list[str] = []
+    pending = ""
+    for raw in code.splitlines():
+        line = raw.strip().removeprefix("$ ")
+        if not pending and (not line or line.startswith("#")):
+            continue
+        if not pending:
+            line = line.split("  #")[0].split(" #")[0].strip()
+        text = f"{pending}\n{line}" if pending else line
+        try:
+            shlex.split(text)
+        except ValueError:  # a quote still open: the command goes on
+            pending = text
+            continue
+        if text.endswith("\\"):
+            pending = text[:-1]
+            continue
+        pending = ""
+        if not text.startswith(("campaign ", "success")):  # a printed report's lines
+            out.append(text)
+    return out
+
+
 def _commands(page: Path) -> list[str]:
     """The commands of a page: code spans and shell-block lines that start with a program."""
     text = page.read_text()
     spans = re.findall(r"(?<!`)`([^`\n]+)`(?!`)", text)
     for lang, code in _page_blocks(page):
         if lang in ("sh", "bash", "console"):
-            for line in code.splitlines():
-                line = line.strip().removeprefix("$ ")
-                if (
-                    line
-                    and not line.startswith("#")
-                    and not line.startswith(("campaign ", "success"))
-                ):
-                    spans.append(line.split("  #")[0].split(" #")[0].strip())
+            spans += _shell_commands(code)
     first = [s.split(" ")[0] for s in spans]
     return [
         s for s, w in zip(spans, first, strict=True) if w in PROGRAMS or w.startswith(".venv/bin/")
@@ -292,8 +314,12 @@ def test_every_uvms_command_of_the_pages_parses_and_names_what_exists(command: s
     from uvms.model import bundled_robots
     from uvms.simulation import bundled_missions
 
-    args = _uvms_args(command)
+    args = _uvms_args(command.removesuffix(" &"))  # a process left in the background
     assert args is not None
+    if "--help" in args or len(args) <= 1:  # a help, or the name of a command in prose
+        if args:
+            assert cli.get_command(click.Context(cli), args[0]) is not None, command
+        return
     group = cli.make_context("uvms", list(args), resilient_parsing=False)
     name, *rest = group.protected_args + group.args
     sub = cli.get_command(group, name)
@@ -307,7 +333,11 @@ def test_every_uvms_command_of_the_pages_parses_and_names_what_exists(command: s
     assert isinstance(ctx, click.Context)
 
 
-CHEAP = [c for c in UVMS_COMMANDS if not any(key in c for key in LONG) and "--runs 1000" not in c]
+CHEAP = [
+    c
+    for c in UVMS_COMMANDS
+    if not any(key in c for key in LONG) and len(_uvms_args(c) or ()) > 1  # not a name in prose
+]
 
 
 @pytest.mark.slow

@@ -14,9 +14,9 @@ each here).
 
 Usage::
 
-    nice -n 10 python tools/limits/hqp_jumps.py --jobs 2   # measure, write JSON + doc
-    python tools/limits/hqp_jumps.py --render              # JSON -> doc only
-    python tools/limits/hqp_jumps.py --check               # doc == render(JSON)?
+    nice -n 10 .venv/bin/python tools/limits/hqp_jumps.py --jobs 2   # measure, write JSON + doc
+    .venv/bin/python tools/limits/hqp_jumps.py --render              # JSON -> doc only
+    .venv/bin/python tools/limits/hqp_jumps.py --check               # doc == render(JSON)?
 """
 
 from __future__ import annotations
@@ -111,7 +111,7 @@ def measure(jobs: int) -> dict[str, Any]:
     return {
         "date": datetime.date.today().isoformat(),
         "wall_s": time.perf_counter() - t0,
-        "command": f"nice -n 10 python tools/limits/hqp_jumps.py --jobs {jobs}",
+        "command": f"nice -n 10 .venv/bin/python tools/limits/hqp_jumps.py --jobs {jobs}",
         "runs": runs,
     }
 

@@ -295,7 +295,8 @@ def update_hqp_missions(data: dict[str, Any], jobs: int) -> dict[str, Any]:
         out["missions"][name]["hqp"] = row
         out["smoothness"][name]["hqp"] = smooth
     out["hqp_missions_update"] = {
-        "command": f"nice -n 10 .venv/bin/python tools/limits/measure.py --hqp-missions --jobs {jobs}",
+        "command": "nice -n 10 .venv/bin/python tools/limits/measure.py --hqp-missions "
+        f"--jobs {jobs}",
         "date": datetime.date.today().isoformat(),
         "wall_time_s": round(time.perf_counter() - start, 1),
     }

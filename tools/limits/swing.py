@@ -17,9 +17,11 @@ swings, and come back.
 
 Usage::
 
-    python tools/limits/swing.py            # the table into docs/control.md (kinematics only)
-    python tools/limits/swing.py --figure   # also run hqp, paper and icat, draw the figure
-    python tools/limits/swing.py --check    # doc == the table?
+    .venv/bin/python tools/limits/swing.py
+        # the table into docs/control.md (kinematics only)
+    .venv/bin/python tools/limits/swing.py --figure
+        # also run hqp, paper and icat, draw the figure
+    .venv/bin/python tools/limits/swing.py --check    # doc == the table?
 """
 
 from __future__ import annotations
