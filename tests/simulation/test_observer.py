@@ -87,9 +87,9 @@ def _saturated(ki: float) -> dict[str, Any]:
 
 
 def _wound_up(mission: uvms.Mission) -> np.ndarray:
-    """The grasper's error along the mission with an integral that never freezes: a
-    MissionStepper and a Plant, the integral of the grasper task advanced after each step
-    where the loop froze it (its task saturated), from the stepper's own records."""
+    """The grasper's error along the mission with an integral that never freezes and has no
+    bound: a MissionStepper and a Plant, the integral of the grasper task overwritten after
+    each step by ``I + e dt``, in the stepper's own records."""
     stepper, plant = uvms.MissionStepper(mission), uvms.Plant(mission)
     records, w, ip = stepper._records, stepper._w, stepper._packed.ip
     rows = stepper._packed.slices[mission.tasks[1].task.name]
@@ -97,12 +97,10 @@ def _wound_up(mission: uvms.Mission) -> np.ndarray:
     for k in range(mission.steps + 1):
         before = records.st.integ[rows].copy()
         command = stepper.command(plant.t, plant.q)
-        grasper = command.tasks[1]
-        if grasper.active and grasper.saturation < 1.0:  # frozen this step: advance it
+        if command.tasks[1].active:
             sigma = w[ip[WS + W_SIGMA] :][rows]
             e = records.sc.sd[rows] - sigma
-            assert np.array_equal(records.st.integ[rows], before)
-            records.st.integ[rows] = before + e * mission.dt  # no bound in this mission
+            records.st.integ[rows] = before + e * mission.dt
         grasper_now = uvms.State(mission.robot, plant.q).grasper_in_world
         errors.append(float(np.linalg.norm(grasper_now - OBJECT)))
         if k < mission.steps:
@@ -112,9 +110,9 @@ def _wound_up(mission: uvms.Mission) -> np.ndarray:
 
 def test_anti_windup_keeps_the_overshoot_of_a_saturated_approach_small() -> None:
     """Velocity limits of 0.15 m/s against a 0.05 m/s current: the approach saturates for
-    about 13 s. Frozen while saturated, the integral ends the run within 1 mm and its worst
+    about 13 s. Frozen (but for unwinding) while saturated, the integral ends the run within 1 mm and its worst
     error after the reference's end (16 s) is less than half of what an integral that keeps
-    integrating gives (measured 0.29 m against 1.10 m; that run ends 0.23 m away)."""
+    integrating gives (measured 0.23 m against 1.10 m; that run ends 0.23 m away)."""
     mission = mission_from_dict(_saturated(0.5))
     held = uvms.simulate(mission)
     e_held = grasper_error(held)

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 
 from uvms.backends.numba._jit import jit
+from uvms.backends.numba.integral import advance_integrals
 from uvms.backends.numba.layout import (
     F_LOWER,
     F_TARGET,
@@ -311,28 +312,6 @@ def _saturate(md, sc, ip, w, iw, joints):  # type: ignore[no-untyped-def]
 
 
 @jit
-def _advance_integrals(md, st, sc, fp, ip, w):  # type: ignore[no-untyped-def]
-    """One step of the error integrals after the solve (:mod:`uvms.simulation.observer`):
-    ``I <- clip(I + e dt, -L, L)``, frozen on the rows of a task at activation 0 or whose
-    contribution was saturated this step (``tscale[i] < 1``); ``e`` the error the controller
-    used."""
-    nt = ip[H_NT]
-    mt = ip[H_MT]
-    sigma = fview(w, ip[WS + W_SIGMA], mt)
-    Rg = fview2(w, ip[WS + W_RG], 3, 3)
-    o_trow = ip[IS + I_TASK_ROW]
-    ineq = iview(ip, ip[IS + I_TASK_INEQ], nt)
-    for i in range(nt):
-        a, b = ip[o_trow + i], ip[o_trow + i + 1]
-        if ineq[i] != 0 or b == a or md.ki[a] == 0.0 or sc.act[a] == 0.0 or sc.tscale[i] < 1.0:
-            continue
-        task_error(i, sc.sd, sigma, Rg, ip, sc.geo, sc.ei, 0)
-        for r in range(a, b):
-            x = st.integ[r] + sc.ei[r] * md.dt
-            st.integ[r] = min(max(x, -md.ilim[r]), md.ilim[r])
-
-
-@jit
 def control_post(md, st, sc, fp, ip, w, iw, t, joints, row, noisy):  # type: ignore[no-untyped-def]
     """The phase after the solve (module docstring): ``sc.zeta`` from ``sc.cmd``, the
     integrals, and the controller's columns of the log ``row`` at ``t`` (s).
@@ -345,10 +324,10 @@ def control_post(md, st, sc, fp, ip, w, iw, t, joints, row, noisy):  # type: ign
     _saturate(md, sc, ip, w, iw, joints)
     if md.stuck >= 0 and t >= md.stuck_from - 1e-12:
         sc.zeta[6 + md.stuck] = 0.0
+    if md.integral != 0:
+        advance_integrals(md, st, sc, fp, ip, w)
     if md.obs_gain > 0.0 and md.dynamic == 0:
         feed_forward(st.obs, sc.zeta, fview2(w, ip[WS + W_R], 3, 3), md.vlim)
-    if md.integral != 0:
-        _advance_integrals(md, st, sc, fp, ip, w)
     if noisy:
         log_g = sc.g_true
         log_control(md, st, sc, fp, ip, w, row, t, sc.sig_true, sc.g_true, sc.Rg_true)
