@@ -4,11 +4,11 @@ is the specification, docs/control.md "Integral action" the rule and its oversho
 After the solve and the velocity limits, for each equality task ``i`` with integral action
 (``ki > 0``) and activation ``alpha > 0``:
 
-- its command ``v_i = k1 sigma_dot_d + k2 e + ki I`` (the solve's, before the activation) and
-  the velocity the limited ``zeta`` gives it, ``a_i = J_i zeta``;
-- the task is *free* when its level was not scaled (``tscale_i = 1``) and it is not *blocked*:
-  ``a_i . v_i >= |v_i|^2 / 2`` (it gets at least half of its command along the command);
-- a free task integrates, ``I_r <- I_r + e_r dt``; a task that is not free may only unwind:
+- each row's command ``v_r = k1 sigma_dot_d + k2 e + ki I`` (the solve's, before the
+  activation) and the velocity the limited ``zeta`` gives it, ``a_r = J_r zeta``;
+- row ``r`` is *free* when the task's level was not scaled (``tscale_i = 1``) and the row is
+  not *blocked*: ``a_r v_r >= v_r^2 / 2`` (it gets at least half of its command);
+- a free row integrates, ``I_r <- I_r + e_r dt``; a row that is not free may only unwind:
   ``I_r <- I_r + e_r dt`` where ``e_r`` opposes ``I_r``, stopped at 0, else ``I_r`` kept;
 - then ``|I_r| <= L_r = min(integral_limit_r, V_r / ki_r)``, ``V_r = sum_j |J_rj| L_j`` the
   largest speed the velocity limits ``L`` let the row have at this configuration.
@@ -51,22 +51,16 @@ def row_speed(J, r, vlim):  # type: ignore[no-untyped-def]
     return acc
 
 
-@jit
-def _free(sc, J, a, b, k1, k2, sat):  # type: ignore[no-untyped-def]
-    """Whether rows ``a..b`` of a task may integrate freely: not saturated (``sat``: its scale
-    < 1) and not blocked (module docstring); ``sc.ei`` holds their errors."""
-    if sat:
-        return False
-    vv = 0.0
-    av = 0.0
-    for r in range(a, b):
-        v = k2 * sc.ei[r] + k1 * sc.rate[r] + sc.bias[r]
-        achieved = 0.0
-        for j in range(sc.zeta.shape[0]):
-            achieved += J[r, j] * sc.zeta[j]
-        vv += v * v
-        av += achieved * v
-    return av >= BLOCKED_FRACTION * vv
+@jit(inline="always")
+def _blocked(sc, J, r, k1, k2):  # type: ignore[no-untyped-def]
+    """Whether row ``r`` is blocked: the velocity ``a_r = J_r zeta`` it gets has less than
+    :data:`BLOCKED_FRACTION` of its command ``v_r`` along it (``a_r v_r < f v_r^2``;
+    ``sc.ei[r]`` holds its error)."""
+    v = k2 * sc.ei[r] + k1 * sc.rate[r] + sc.bias[r]
+    achieved = 0.0
+    for j in range(sc.zeta.shape[0]):
+        achieved += J[r, j] * sc.zeta[j]
+    return achieved * v < BLOCKED_FRACTION * v * v
 
 
 @jit
@@ -87,11 +81,11 @@ def advance_integrals(md, st, sc, fp, ip, w):  # type: ignore[no-untyped-def]
             continue
         task_error(i, sc.sd, sigma, Rg, ip, sc.geo, sc.ei, 0)
         k1, k2 = fp[ip[FS + F_K1] + i], fp[ip[FS + F_K2] + i]
-        free = _free(sc, J, a, b, k1, k2, sc.tscale[i] < 1.0)
+        saturated = sc.tscale[i] < 1.0
         for r in range(a, b):
             old = st.integ[r]
             x = old + sc.ei[r] * md.dt
-            if not free:
+            if saturated or _blocked(sc, J, r, k1, k2):
                 if old * sc.ei[r] >= 0.0:
                     x = old  # growth (or a start from 0): frozen
                 elif x * old < 0.0:
