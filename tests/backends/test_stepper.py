@@ -46,7 +46,9 @@ def _drive(
     commands = []
     for k in range(mission.steps + 1):
         q = plant.q
-        command = stepper.command(plant.t, plant.measure() if measured else q)
+        command = stepper.command(
+            plant.t, plant.measure() if measured else q, joint_rates=plant.joint_rates
+        )
         assert command.status == "ok"
         rows[k, 0] = plant.t
         rows[k, 1 : 1 + dof] = q

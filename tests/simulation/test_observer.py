@@ -110,9 +110,10 @@ def _wound_up(mission: uvms.Mission) -> np.ndarray:
 
 def test_anti_windup_keeps_the_overshoot_of_a_saturated_approach_small() -> None:
     """Velocity limits of 0.15 m/s against a 0.05 m/s current: the approach saturates for
-    about 13 s. Frozen (but for unwinding) while saturated, the integral ends the run within 1 mm and its worst
-    error after the reference's end (16 s) is less than half of what an integral that keeps
-    integrating gives (measured 0.23 m against 1.10 m; that run ends 0.23 m away)."""
+    about 13 s. Frozen while saturated (but for unwinding), the integral ends the run within
+    1 mm and its worst error after the reference's end (16 s) is less than half of what an
+    integral that keeps integrating gives (measured 0.23 m against 1.10 m; that run ends
+    0.23 m away)."""
     mission = mission_from_dict(_saturated(0.5))
     held = uvms.simulate(mission)
     e_held = grasper_error(held)

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from uvms._validation import FloatArray
 from uvms.errors import InputError, UnsupportedError
 from uvms.model.rotations import wrap_angle
+from uvms.simulation.joint_range import JointRangeTracker
 from uvms.simulation.layout import LogLayout
 from uvms.tasks import Heading, JointConfiguration, Task, VehicleAttitude
 
@@ -403,6 +404,9 @@ class StreamingSummary:
         self._min_scale = math.inf
         self._finite = True
         self._margins = _MarginTracker(layout)
+        robot = mission.robot
+        assert robot.joint_limits is not None  # set by Robot.__post_init__
+        self._range = JointRangeTracker(robot.joint_limits, robot.joint_names, layout)
         # The dynamic model's reductions (a dynamic layout only).
         self._max_thrust_fraction = 0.0
         self._tracking_sq = 0.0
@@ -452,6 +456,7 @@ class StreamingSummary:
         self._cycle.update(t, chunk[:, lay.zeta])
         self._last = chunk[-1].copy()
         self._margins.update(chunk)
+        self._range.update(chunk)
         self.rows += chunk.shape[0]
         thrust, err = lay.thrust, lay.tracking_error
         if self._thrust_limits is not None and thrust is not None and err is not None:
@@ -499,6 +504,7 @@ class StreamingSummary:
         out["max_command_norm"] = self._max_cmd
         out["min_saturation_scale"] = self._min_scale
         out["min_margin"] = self._margins.result()
+        out["joint_range"] = self._range.result()
         if self.layout.dynamic:
             out["model"] = "dynamic"
             out["max_thrust_fraction"] = self._max_thrust_fraction
@@ -525,6 +531,9 @@ class StreamingSummary:
         if unmet:
             tasks_reason = f"task{'s' if len(unmet) > 1 else ''} not met: {', '.join(unmet)}"
             reason = tasks_reason if reason is None else f"{reason}; {tasks_reason}"
+        crossed = self._range.reason()
+        if crossed is not None:
+            reason = crossed if reason is None else f"{reason}; {crossed}"
         if info.aborted_at is not None:
             out["aborted_at_s"] = info.aborted_at
             reason = info.abort_reason

@@ -10,7 +10,7 @@ One control step of a mission (:mod:`uvms.simulation.loop` lists it) is, here:
   the target of the tasks that follow it), its activation ``alpha`` (the transition's raised
   cosine, the release), the current observer's update, the integral terms ``ki I`` and the
   velocity box of the step (the velocity limits, and the joint rates that keep the joints in
-  their ranges);
+  their ranges, servo lag included: :mod:`.joint_box`, reading the joint rates ``sc.jrate``);
 - the solve: the compiled :func:`.step.solve`, or the NumPy reference controller (the
   ``"numpy"`` backend: :class:`.loop.ReferenceSolveRunner`), which writes the same outputs;
 - :func:`control_post`, after it: the velocity limits (priority-keeping per level, or uvms
@@ -29,6 +29,7 @@ import math
 
 from uvms.backends.numba._jit import jit
 from uvms.backends.numba.integral import advance_integrals
+from uvms.backends.numba.joint_box import joint_rate_bounds
 from uvms.backends.numba.layout import (
     F_LOWER,
     F_TARGET,
@@ -170,9 +171,9 @@ def control_pre(md, st, sc, fp, ip, w, t, joints, noisy):  # type: ignore[no-unt
 
     Reads the true configuration ``sc.q``, the measured one ``sc.qn`` (when ``noisy``) and the
     object ``sc.obj``; ``joints`` (n,) are the joint angles the joint-range box keeps (the
-    plant's, rad). Returns ``(ok, singular)``: False in ``ok`` is a kernel id the dispatch
-    does not know (a packing bug); ``singular`` whether ``T(Theta)`` is singular at the
-    measured configuration.
+    plant's, rad), ``sc.jrate`` their rates (:mod:`.joint_box`). Returns ``(ok, singular)``:
+    False in ``ok`` is a kernel id the dispatch does not know (a packing bug); ``singular``
+    whether ``T(Theta)`` is singular at the measured configuration.
     """
     mt = ip[H_MT]
     singular, ok = evaluate(sc.q, sc.obj, fp, ip, w)
@@ -264,8 +265,7 @@ def refer(md, st, sc, fp, ip, w, t, qm, joints):  # type: ignore[no-untyped-def]
         sc.box_hi[j] = md.vlim[j]
     if md.enforce != 0:
         for j in range(n):
-            lo = min((md.jlim[j, 0] - joints[j]) / md.dt, 0.0)
-            hi = max((md.jlim[j, 1] - joints[j]) / md.dt, 0.0)
+            lo, hi = joint_rate_bounds(md, joints, sc.jrate, j)
             sc.box_lo[6 + j] = max(sc.box_lo[6 + j], lo)
             sc.box_hi[6 + j] = min(sc.box_hi[6 + j], hi)
 
@@ -305,8 +305,7 @@ def _saturate(md, sc, ip, w, iw, joints):  # type: ignore[no-untyped-def]
             sc.tscale[i] = scale
         if md.enforce != 0:
             for j in range(n):
-                lo = min((md.jlim[j, 0] - joints[j]) / md.dt, 0.0)
-                hi = max((md.jlim[j, 1] - joints[j]) / md.dt, 0.0)
+                lo, hi = joint_rate_bounds(md, joints, sc.jrate, j)
                 sc.zeta[6 + j] = min(max(sc.zeta[6 + j], lo), hi)
     sc.scale[0] = scale
 

@@ -32,7 +32,14 @@ from uvms.simulation.dynamic import check_observer, dynamics_model
 from uvms.simulation.layout import LogLayout
 from uvms.simulation.mission import Mission
 
-__all__ = ["current_at", "dynamic_advance", "dynamic_observe", "dynamic_row", "pack_dynamic"]
+__all__ = [
+    "current_at",
+    "dynamic_advance",
+    "dynamic_joint_rates",
+    "dynamic_observe",
+    "dynamic_row",
+    "pack_dynamic",
+]
 
 IntArray = NDArray[np.int64]
 
@@ -150,6 +157,16 @@ def dynamic_advance(p, R, joints, zeta, dt, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w): 
     )
     for j in range(nj):
         joints[j] = x[13 + j]
+
+
+@jit
+def dynamic_joint_rates(rates, dyn_p, dyn_s):  # type: ignore[no-untyped-def]
+    """``rates`` (n,) <- the joint rates of the dynamic state, rad/s (what the joint-range box
+    reads: :mod:`.joint_box`)."""
+    nj = dyn_p[0]
+    x0 = _state_offsets(nj, dyn_p[1])[0]
+    for j in range(nj):
+        rates[j] = dyn_s[x0 + 13 + nj + j]
 
 
 @jit

@@ -99,6 +99,8 @@ def mission_pre(md, st, ps, sc, fp, ip, w, noise, i, noisy):  # type: ignore[no-
     if noisy:
         for j in range(sc.q.shape[0]):
             sc.qn[j] = sc.q[j] + noise[i, j]
+    for j in range(ps.rates.shape[0]):
+        sc.jrate[j] = ps.rates[j]
     ok, singular = control_pre(md, st, sc, fp, ip, w, t, ps.joints, noisy)
     if not ok:
         st.stop[0] = STOP_BAD_CODE

@@ -94,6 +94,8 @@ MissionData = record(
         Field("objv", "f", (3,), "its velocity, world, m/s (zeros: fixed)"),
         Field("vlim", "f", ("dof",), "the velocity limits, m/s and rad/s"),
         Field("jlim", "f", ("n", 2), "the joint ranges [lower, upper], rad"),
+        Field("servo_tau", "f", ("n",), "the joint servos' time constants, s (0: no lag)"),
+        Field("servo_amax", "f", ("n",), "their acceleration limits, rad/s^2 (inf: none)"),
         Field("current", "f", (3,), "the ocean current c0, world, m/s"),
         Field("ampl", "f", (3,), "its variation's amplitude, m/s"),
         Field("act_code", "i", ("nt",), "each task's activation condition (ACT_*)"),
@@ -140,6 +142,7 @@ PlantState = record(
         Field("R", "f", (3, 3), "R_world_body"),
         Field("joints", "f", ("n",), "the joint angles, rad"),
         Field("zeta", "f", ("dof",), "the velocity applied over the last step (kinematic)"),
+        Field("rates", "f", ("n",), "the joint rates of the dynamic state, rad/s (kinematic: 0)"),
         Field("p2", "f", (3,), "scratch: the next position"),
         Field("R2", "f", (3, 3), "scratch: the next attitude"),
     ),
@@ -163,6 +166,7 @@ Scratch = record(
         Field("Rg_true", "f", (3, 3), "R_world_grasper at the true q (noisy runs)"),
         Field("cmd", "f", ("dof",), "zeta as the solve asks for it"),
         Field("zeta", "f", ("dof",), "zeta after the limits, the stuck joint, the feed-forward"),
+        Field("jrate", "f", ("n",), "the joint rates the joint-range box reads, rad/s"),
         Field("box_lo", "f", ("dof",), "the velocity box's lower bound"),
         Field("box_hi", "f", ("dof",), "its upper bound"),
         Field("scales", "f", ("nt",), "each stacked level's saturation scale"),
@@ -194,6 +198,19 @@ def _drift(mission: Mission) -> tuple[int, np.ndarray, np.ndarray, float]:
         return DRIFT_CONSTANT, current, np.zeros(3), math.inf
     ampl = np.array(dist.variation_amplitude, dtype=np.float64)
     return DRIFT_VARYING, current, ampl, float(dist.variation_period)
+
+
+def _servo_lag(mission: Mission) -> tuple[np.ndarray, np.ndarray]:
+    """The joint servos' time constants and acceleration limits the joint-range box accounts
+    for (:mod:`.joint_box`): the robot's under the dynamic model, none (0, inf) otherwise."""
+    n = mission.robot.n_joints
+    dyn = mission.robot.dynamics
+    if mission.model != "dynamic" or dyn is None or dyn.servos is None:
+        return np.zeros(n), np.full(n, np.inf)
+    return (
+        np.array(dyn.servos.time_constant, dtype=np.float64),
+        np.array(dyn.servos.acceleration_limit, dtype=np.float64),
+    )
 
 
 def pack_mission_problem(mission: Mission, opaque: bool = False) -> Packed:
@@ -235,6 +252,7 @@ def pack_mission(mission: Mission, packed: Packed, layout: LogLayout) -> Mission
         np.concatenate([np.full(t.dim, t.integral_limit) for t in tasks]) if tasks else np.zeros(0)
     )
     tau = mission.observer_time_constant
+    servo_tau, servo_amax = _servo_lag(mission)
     md = allocate(
         MissionData,
         sizes,
@@ -254,6 +272,8 @@ def pack_mission(mission: Mission, packed: Packed, layout: LogLayout) -> Mission
         objv=np.zeros(3) if mission.object_velocity is None else mission.object_velocity,
         vlim=np.asarray(mission.velocity_limits, dtype=np.float64),
         jlim=np.asarray(robot.joint_limits, dtype=np.float64).reshape(n, 2),
+        servo_tau=servo_tau,
+        servo_amax=servo_amax,
         current=current,
         ampl=ampl,
         act_code=[ACTIVATION_CODES[s.activation.when] for s in mission.tasks],

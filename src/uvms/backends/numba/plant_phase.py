@@ -21,7 +21,13 @@ from __future__ import annotations
 import math
 
 from uvms.backends.numba._jit import jit
-from uvms.backends.numba.dynloop import current_at, dynamic_advance, dynamic_observe, dynamic_row
+from uvms.backends.numba.dynloop import (
+    current_at,
+    dynamic_advance,
+    dynamic_joint_rates,
+    dynamic_observe,
+    dynamic_row,
+)
 from uvms.backends.numba.integrate import se3_step
 from uvms.backends.numba.missionpack import DRIFT_CONSTANT, DRIFT_NONE, DRIFT_VARYING
 from uvms.backends.numba.rotations import euler_from_rotation
@@ -91,6 +97,7 @@ def plant_advance(md, ps, zeta, t, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w):  # type: 
     ps.k[0] += 1
     if md.dynamic != 0:
         dynamic_advance(ps.p, ps.R, ps.joints, zeta, md.dt, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w)
+        dynamic_joint_rates(ps.rates, dyn_p, dyn_s)
         return
     se3_step(ps.p, ps.R, zeta, md.dt, ps.p2, ps.R2)
     for r in range(3):

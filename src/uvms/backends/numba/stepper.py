@@ -160,7 +160,13 @@ class MissionStepper:
         if self._numpy is not None:
             self._numpy.reset()
 
-    def command(self, t: float, q: ArrayLike, object_position: ArrayLike | None = None) -> Command:
+    def command(
+        self,
+        t: float,
+        q: ArrayLike,
+        object_position: ArrayLike | None = None,
+        joint_rates: ArrayLike | None = None,
+    ) -> Command:
         """The mission's command at time ``t`` from the measured configuration ``q``.
 
         Args:
@@ -171,9 +177,14 @@ class MissionStepper:
                 and rad.
             object_position: (3,) the object's measured position, world, m; default the
                 mission's (moving with its velocity, if it has one).
+            joint_rates: (n,) the measured joint rates, rad/s, default zeros: under the
+                dynamic model the joint-range box keeps each joint's stopping position
+                ``q + T omega`` in its range (servo lag ``T``, docs/dynamics.md), so give them
+                there.
 
         Raises:
-            InputError: ``t`` or ``q`` (or the object) not finite, or of the wrong shape.
+            InputError: ``t``, ``q``, the object or the joint rates not finite, or of the
+                wrong shape.
         """
         if not isinstance(t, int | float) or not math.isfinite(t):
             raise InputError(f"t: expected a finite time in s, got {t!r}")
@@ -185,6 +196,8 @@ class MissionStepper:
             sc.obj[:] = md.obj0 + md.objv * t if md.moving else md.obj0
         else:
             sc.obj[:] = as_vector(object_position, "object_position", 3)
+        n = self.mission.robot.n_joints
+        sc.jrate[:] = 0.0 if joint_rates is None else as_vector(joint_rates, "joint_rates", n)
         p = self._packed
         joints = sc.q[6:]
         ok, singular = control_pre(md, st, sc, p.fp, p.ip, self._w, t, joints, False)
