@@ -178,9 +178,10 @@ def _check_bound(tr: Trace) -> None:
 
 def _check_overshoot(tr: Trace) -> None:
     """Per row, past the object on the side opposite to where it was at the release:
-    ``x <= (max V_r + D+) / k2`` (docs/control.md), ``D+`` the largest push towards the
-    overshoot beyond the command, ``s ((sigma_(k+1) - sigma_k) / dt - v_k)`` (interference,
-    the current, the step's discretisation)."""
+    ``x <= (U + D+) / k2 <= (max V_r + D+) / k2`` (docs/control.md), ``U`` the largest
+    integral term after the release, ``D+`` the largest push towards the overshoot beyond the
+    command, ``s ((sigma_(k+1) - sigma_k) / dt - v_k)`` (interference, the current, the
+    step's discretisation)."""
     after = tr.t >= RELEASE_S - 1e-9
     e = OBJECT - tr.grasper  # sigma_d - sigma: the reference is the object from the release
     side = np.sign(e[after][0])
@@ -189,8 +190,9 @@ def _check_overshoot(tr: Trace) -> None:
     push = side * (rate - tr.command[:-1])
     d_plus = np.max(np.maximum(push[after[:-1]], 0.0), axis=0)
     used = np.flatnonzero(after)[0] - 1  # ki I of a step is bounded at the step before
-    bound = (tr.speed[used:].max(axis=0) + d_plus) / tr.k2
-    assert np.all(overshoot <= bound)
+    integral_term = np.max(np.abs(tr.bias[used:]), axis=0)  # U
+    assert np.all(overshoot <= (integral_term + d_plus) / tr.k2 * (1.0 + 1e-9))
+    assert np.all(overshoot <= (tr.speed[used:].max(axis=0) + d_plus) / tr.k2)
     assert np.all(overshoot < 0.5)  # main: 9.97 m
 
 

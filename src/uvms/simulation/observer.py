@@ -1,22 +1,30 @@
 """Disturbance rejection in the kinematic loop: the error integral and the current observer.
 
-Both are state of the mission loop, written once, compiled (the integrals and the kinematic
-observer in :mod:`uvms.backends.numba.control_phase`, the dynamic model's observer in
+Both are state of the mission loop, written once, compiled (the integrals in
+:mod:`uvms.backends.numba.integral`, the kinematic observer in
+:mod:`uvms.backends.numba.control_phase`, the dynamic model's observer in
 :mod:`uvms.backends.numba.dynloop`); this module is their specification, described in
 docs/control.md, "Integral action and a current estimate", and the observer's gain.
 
 **Integral action.** An equality task with ``ki > 0`` asks
 ``v = k1 sigma_dot_d + k2 sigma_tilde + ki I``, where ``I`` (dim,) is the integral of its
-error. Per step ``k`` (step ``dt``), after the command is known:
+error. Per step ``k`` (step ``dt``), after the command is solved and limited (``zeta``, the
+stuck joint applied, before the observer's feed-forward), row by row:
 
-* ``I = 0`` when the task is assigned;
-* frozen (``I`` kept) while the task's activation is 0 or the step's command was saturated
-  (the loop's saturation scale < 1): anti-windup;
-* else ``I <- clip(I + sigma_tilde_k dt, -L, L)``, ``L`` the task's ``integral_limit``.
+* ``I = 0`` when the task is assigned; ``I`` kept while its activation is 0;
+* the row is *held* when its task's level was scaled (saturation scale < 1) or the row is
+  *blocked*: the velocity the solve gives it, ``a_r = J_r zeta``, has less than half of its
+  command along it, ``a_r v_r < v_r^2 / 2`` (a higher task, the limits, a singular arm);
+* a free row integrates, ``I_r <- I_r + sigma_tilde_r dt``; a held row only unwinds: the same
+  update where ``sigma_tilde_r`` opposes ``I_r``, stopped at 0, else ``I_r`` kept;
+* then ``I_r <- clip(I_r, -L_r, L_r)``, ``L_r = min(integral_limit, V_r / ki)`` with
+  ``V_r = sum_j |J_rj| l_j`` the largest speed the velocity limits ``l`` give the row at the
+  step's configuration (so ``|ki I_r| <= V_r``).
 
 ``sigma_tilde_k`` is the error the controller used (the measured state against the step's
-reference), so the term at step ``k`` is ``ki`` times the sum of the errors of the steps
-before it.
+reference), so the term at step ``k`` is ``ki`` times the clamped sum of the errors of the
+earlier free steps. The rule, why it is so and the overshoot bound it gives are in
+docs/control.md; :mod:`uvms.backends.numba.integral` is the compiled step.
 
 **Current observer.** With ``[control.current_observer] time_constant_s = T`` the loop
 estimates the world-frame drift ``c_hat`` from the measured positions:
