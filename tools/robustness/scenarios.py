@@ -325,7 +325,7 @@ def failure_class(summary: Mapping[str, Any]) -> FailureClass | None:
             return "not-reached"
         if reason.startswith("task"):
             return "task-not-met"
-        if reason.startswith("limit"):
+        if reason.startswith(("limit", "joint range")):  # a limit task, or the joint range
             return "limit-violated"
     raise InputError(f"summary.failure_reason: no known class for {reason!r}")
 

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from uvms._validation import FloatArray
 from uvms.errors import InputError
 from uvms.model.rotations import wrap_angle
+from uvms.simulation.joint_range import JointRangeTracker
 from uvms.simulation.layout import LogLayout
 from uvms.simulation.limit_cycle import (
     LIMIT_CYCLE_FRACTION,
@@ -202,6 +203,9 @@ class StreamingSummary:
         self._max_cmd = -math.inf
         self._min_scale = math.inf
         self._finite = True
+        robot = mission.robot
+        assert robot.joint_limits is not None  # set by Robot.__post_init__
+        self._range = JointRangeTracker(robot.joint_limits, robot.joint_names, layout)
         # The dynamic model's reductions (a dynamic layout only).
         self._max_thrust_fraction = 0.0
         self._tracking_sq = 0.0
@@ -271,6 +275,7 @@ class StreamingSummary:
         for tracker in self._trackers:
             tracker.update(t, chunk)
         self._last = chunk[-1].copy()
+        self._range.update(chunk)
         self.rows += chunk.shape[0]
         thrust, err = lay.thrust, lay.tracking_error
         if self._thrust_limits is not None and thrust is not None and err is not None:
@@ -305,6 +310,7 @@ class StreamingSummary:
         out["max_command_norm"] = self._max_cmd
         out["min_saturation_scale"] = self._min_scale
         out["min_margin"] = {tr.task.name: tr.min_margin_si for tr in self._limits.values()}
+        out["joint_range"] = self._range.result()
         if self.layout.dynamic:
             out["model"] = "dynamic"
             out["max_thrust_fraction"] = self._max_thrust_fraction
@@ -395,4 +401,7 @@ class StreamingSummary:
             reasons.append(f"task{'s' if len(unmet) > 1 else ''} not met: {', '.join(unmet)}")
         if unheld:
             reasons.append(f"limit{'s' if len(unheld) > 1 else ''} violated: {', '.join(unheld)}")
+        crossed = self._range.reason()
+        if crossed is not None:
+            reasons.append(crossed)
         return reasons
