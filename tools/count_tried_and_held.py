@@ -42,6 +42,10 @@ TEST_PATHS = (
     "tests/backends/test_parity.py",
     "tests/simulation/test_loop.py",
     "tests/simulation/test_summary.py",
+    "tests/simulation/test_outcome.py",
+    "tests/simulation/test_success.py",
+    "tests/simulation/test_limit_cycle.py",
+    "tests/test_interrupts.py",
     "tests/viz/test_figures.py",
 )
 
@@ -58,7 +62,7 @@ KINDS: dict[str, str] = {
         "mission and task names that are not one safe path component or CSV column: `..`, "
         "`.`, `../../x`, absolute paths, empty, `/`, `\\`, NUL, leading `.` or `-`, spaces, "
         "commas, newlines, too long, non-ASCII; for run, compare and campaign, the loader and "
-        "`Task`"
+        "`Task`; joint names holding `$...$` (drawn literally in the figures, not as mathtext)"
     ),
     "signals": (
         "SIGTERM, SIGINT and SIGHUP during `run --stream`, while waiting for a scheduler and "
@@ -81,7 +85,9 @@ KINDS: dict[str, str] = {
         "and never-assigned tasks, the yaw of a vehicle_attitude task; sustained and stopped "
         "sign-alternating zeta in any chunking, the classical limit cycle on both backends; "
         "`.venv/bin/uvms compare`'s outcome column and figure mark on a run that stops early; a "
-        "limit violated mid-run and recovered, chattering limit rows, declared success tables "
+        "limit violated mid-run and recovered (an obstacle entered by the grasper or the "
+        "vehicle, with paper, augmented, classical and icat), chattering limit rows, declared "
+        "success tables "
         "with wrong names and keys, missions without an object and the keys that need one, "
         "every per-task and per-limit claim recomputed from the log; API "
         "misuse: a string gain, a None task, a "

@@ -27,3 +27,24 @@ def test_every_kind_has_cases(run_tool: Callable[..., Any]) -> None:
         "summaries",
     }
     assert all(n > 0 for n in counts.values()), counts
+
+
+def test_every_test_file_with_tried_cases_is_counted() -> None:
+    """A file whose tests carry ``@pytest.mark.tried`` is one the script collects (a folder
+    of :data:`TEST_PATHS` or the file itself): no class is counted short."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location("count", root / "tools/count_tried_and_held.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    counted = [root / p for p in module.TEST_PATHS]
+    marked = [f for f in (root / "tests").rglob("test_*.py") if "mark.tried(" in f.read_text()]
+    missed = [
+        str(f.relative_to(root))
+        for f in marked
+        if not any(f == c or c in f.parents for c in counted)
+    ]
+    assert marked and missed == []

@@ -219,3 +219,39 @@ def test_default_tolerances_of_a_limit_are_round_off_in_its_file_units() -> None
     heading = Heading([0.0], lower=[-1.0], upper=[1.0], buffer=[0.1])
     assert default_tolerance(heading, 0.01) == (pytest.approx(math.degrees(LIMIT_TOLERANCE)),)
     assert default_tolerance(Heading([0.0]), 0.01) == (1.0,)
+
+
+#: Where each point crosses its sphere mid-run in the paper mission: the grasper on its way to
+#: the object, the vehicle's origin at about 8 s of its path.
+_CROSSED = {"grasper": [1.5, 1.0, 0.6], "vehicle": [1.39, 0.69, 0.49]}
+
+
+@pytest.mark.parametrize("point", sorted(_CROSSED))
+@pytest.mark.parametrize("method", ["paper", "augmented", "classical", "icat"])
+def test_an_obstacle_entered_mid_run_and_left_fails_the_run_with_every_method(
+    method: str, point: str
+) -> None:
+    """Issue 26 item 8: an inequality task is judged over the whole run, not on its last row:
+    the log's margin is negative mid-run and positive at the end, and the summary says the
+    limit was not held and the run failed."""
+    data = _paper_data()
+    data["control"]["method"] = method
+    data["obstacles"] = [{"centre_m": _CROSSED[point], "radius_m": 0.3}]
+    data["tasks"].append(
+        {
+            "type": "obstacle_distance",
+            "name": "clearance",
+            "lower_m": 0.0,
+            "buffer_m": 0.1,
+            "point": point,
+        },
+    )
+    result = uvms.simulate(mission_from_dict(data))
+    margin = result.log["margin_clearance_obstacle_1"]
+    assert margin.min() < -0.05 and margin[-1] > 0.0  # 5 cm or more inside, outside at the end
+    s = result.summary
+    rec = s["limits"]["clearance"]
+    assert rec["held"] is False and rec["min_margin"] == pytest.approx(margin.min(), rel=1e-12)
+    assert rec["first_violation_s"] == pytest.approx(float(result.log["t"][np.argmax(margin < 0)]))
+    assert s["success"] is False
+    assert s["failure_reason"].startswith("limit violated: clearance (violated from ")
