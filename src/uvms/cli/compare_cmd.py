@@ -17,6 +17,7 @@ import numpy as np
 
 from uvms.cli.compile_notice import ensure_compiled
 from uvms.cli.main import default_folder
+from uvms.cli.options import format_option
 from uvms.cli.run_cmd import check_log_memory
 from uvms.control.engines import BACKENDS
 from uvms.control.priority import METHODS
@@ -25,6 +26,9 @@ from uvms.io.atomic import OutputFolder
 from uvms.simulation.mission import LONG_MISSION_STEPS, MODELS, load_mission
 from uvms.simulation.result import Result
 from uvms.simulation.simulate import simulate
+from uvms.simulation.summary import outcome
+
+__all__ = ["compare", "comparison_columns", "comparison_rows", "markdown_table", "outcome"]
 
 COLUMNS: tuple[tuple[str, str], ...] = (
     ("method", "method"),
@@ -40,26 +44,16 @@ COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
-def outcome(summary: dict[str, Any]) -> str:
-    """A run's outcome in words: ``"success"``, ``"stopped at t = ... s: <reason>"`` for a run
-    that ended early, or ``"failed: <reason>"``."""
-    reason = summary.get("failure_reason")
-    stopped = summary.get("aborted_at_s")
-    if stopped is not None:
-        return f"stopped at t = {stopped:.4g} s: {reason}"
-    if summary.get("success"):
-        return "success"
-    return f"failed: {reason}"
-
-
 def margin_columns(results: dict[str, Result]) -> tuple[tuple[str, str], ...]:
-    """One column per inequality task: its smallest margin over the run (``min_margin``)."""
-    names: list[str] = []
+    """One column per limit (inequality task): its smallest margin over the run, in its file
+    unit (the summary's ``limits.<task>.min_margin``)."""
+    titles: dict[str, str] = {}
     for result in results.values():
-        for name in result.summary.get("min_margin") or {}:
-            if name not in names:
-                names.append(name)
-    return tuple((f"min_margin.{name}", f"min margin {name}") for name in names)
+        for name, record in (result.summary.get("limits") or {}).items():
+            units = sorted(set(record.get("unit") or []))
+            shown = "m^3" if units == ["m3"] else ",".join(units)
+            titles.setdefault(name, f"min margin {name} ({shown})")
+    return tuple((f"min_margin.{name}", title) for name, title in titles.items())
 
 
 #: The columns of ``--model``: the run's model first, the dynamic model's numbers last.
@@ -72,12 +66,22 @@ MODEL_COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
+#: Columns kept even when no summary has their key.
+_ALWAYS = ("method", "model", "outcome", "wall_time_s")
+
+
 def comparison_columns(
     results: dict[str, Result], base: tuple[tuple[str, str], ...] = COLUMNS
 ) -> tuple[tuple[str, str], ...]:
-    """The columns of the comparison: ``base`` (:data:`COLUMNS` or :data:`MODEL_COLUMNS`),
-    then one margin column per inequality task."""
-    return base + margin_columns(results)
+    """The columns of the comparison: those of ``base`` (:data:`COLUMNS` or
+    :data:`MODEL_COLUMNS`) that some run's summary has (a mission without a heading task has
+    no yaw settle column), then one margin column per limit."""
+    summaries = [r.summary for r in results.values()]
+    present = {k for s in summaries for k in s} | {"max_final_joint_error_deg"}
+    if all(s.get("final_joint_error_deg") is None for s in summaries):
+        present.discard("max_final_joint_error_deg")
+    kept = tuple(c for c in base if c[0] in _ALWAYS or c[0] in present)
+    return kept + margin_columns(results)
 
 
 def comparison_rows(
@@ -86,6 +90,7 @@ def comparison_rows(
     """One row of comparison numbers per run (its label in the first column of ``columns``;
     the margin columns of :func:`margin_columns` are always filled)."""
     margins = margin_columns(results)
+    keys = {k for k, _ in columns} | {k for k, _ in margins}
     rows = []
     first = columns[0][0]
     for label, result in results.items():
@@ -94,11 +99,14 @@ def comparison_rows(
         row = {k: s.get(k) for k, _ in columns}
         row[first] = label
         row["outcome"] = outcome(s)
-        row["max_final_joint_error_deg"] = None if joint is None else float(np.max(np.abs(joint)))
-        min_margin = s.get("min_margin") or {}
+        if "max_final_joint_error_deg" in keys:
+            row["max_final_joint_error_deg"] = (
+                None if joint is None else float(np.max(np.abs(joint)))
+            )
+        limits = s.get("limits") or {}
         for key, _ in margins:
-            row[key] = min_margin.get(key.removeprefix("min_margin."))
-        rows.append(row)
+            row[key] = (limits.get(key.removeprefix("min_margin.")) or {}).get("min_margin")
+        rows.append({k: v for k, v in row.items() if k in keys})
     return rows
 
 
@@ -165,6 +173,7 @@ def markdown_table(
     default=False,
     help="Also write compare.html: the methods side by side in one interactive 3-D replay.",
 )
+@format_option("compare.<fmt> (and tracking.<fmt>)")
 @click.option(
     "--model",
     "models",
@@ -179,9 +188,11 @@ def compare(
     allow_long: bool,
     backend: str,
     html: bool,
+    fmt: str,
     models: str | None,
 ) -> None:
-    """Run MISSION under each priority method; write compare.md, compare.csv, compare.png.
+    """Run MISSION under each priority method; write compare.md, compare.csv, compare.png
+    (or --format svg|pdf).
 
     With --model kinematic,dynamic, run it once per simulation model instead and also write
     tracking.png. With --html, also compare.html (one offline file: the runs ghosted on one
@@ -216,11 +227,11 @@ def compare(
         (tmp / "compare.csv").write_text(buf.getvalue())
         from uvms.viz.figures import compare_figure
 
-        compare_figure(results, tmp / "compare.png")
+        compare_figure(results, tmp / f"compare.{fmt}")
         if chosen is not None and "dynamic" in results:
             from uvms.viz.tracking import tracking_figure
 
-            tracking_figure(results["dynamic"], tmp / "tracking.png", results.get("kinematic"))
+            tracking_figure(results["dynamic"], tmp / f"tracking.{fmt}", results.get("kinematic"))
         if html:
             from uvms.viz.html import save_html_comparison, scene_extras_from_mission
 
