@@ -43,6 +43,10 @@ TEST_PATHS = (
     "tests/simulation/test_loop.py",
     "tests/simulation/test_summary.py",
     "tests/viz/test_figures.py",
+    "tests/test_config.py",
+    "tests/simulation/test_result.py",
+    "tests/model/test_loader.py",
+    "tests/model/test_urdf_xml.py",
 )
 
 #: The kinds, in table order, with what their cases try.
@@ -84,6 +88,21 @@ KINDS: dict[str, str] = {
         "misuse: a string gain, a None task, a "
         "mission name for a Mission, complex and 1e308 configurations, bad sigma_d and "
         "active, a NaN, infinite or string duration"
+    ),
+    "special files": (
+        "`/dev/zero`, a symbolic link to it, a FIFO, a socket and a directory given as a mission, "
+        "robot, URDF or log file to `model`, `run`, `compare`, `campaign` and the API; files "
+        "larger than the limit (sparse, 10 GiB), one byte over it, missing and unreadable "
+        "paths; TOML nested 50,000 deep, not UTF-8"
+    ),
+    "URDF files": (
+        "cycles (beside the root, through the tip or the base, every link a child, a self "
+        "loop), several roots, joints naming links the file lacks; XML cut short, cut inside a "
+        "tag, a Latin-1 byte, an unclosed tag, empty, a DOCTYPE with entities (billion laughs, "
+        "an external entity), another root element; joints and links without names, twice, "
+        "without parent or child; origins, rpy, limits and rates of words, NaN, inf, 1e308, "
+        "1e400, `1_0`; 65 moving joints; xacro files and unexpanded macros; exporters' "
+        '`velocity="0"` and empty ranges; agreement with yourdfpy'
     ),
 }
 

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import stat
 import tomllib
+from collections.abc import Iterator
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import Annotated, Any, BinaryIO, TypeVar
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict, ValidationError
 
@@ -34,6 +38,13 @@ MAX_JOINT_DEG = 3600.0
 MAX_CONFIGURATION = 1e9
 #: Largest task gain k1 (dimensionless) or k2 (1/s).
 MAX_GAIN = 1e6
+#: Largest angular velocity limit (vehicle and joints), deg/s.
+MAX_RATE_DEG_S = 1e5
+#: Largest object speed and linear velocity limit, m/s.
+MAX_SPEED_M_S = 1e3
+#: Most joints an arm may have (a robot file's DH rows, a URDF chain's moving joints): every
+#: step solves with (6 + n) x (6 + n) matrices.
+MAX_JOINTS = 64
 
 
 def _safe_name(value: str) -> str:
@@ -67,26 +78,126 @@ class StrictModel(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
 
 
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file into a dict.
+#: Largest robot or mission file read, bytes (the bundled ones are a few kB).
+MAX_TOML_BYTES = 4 * 2**20
+#: Largest URDF file read, bytes (published UVMS and arm descriptions are under 1 MB).
+MAX_URDF_BYTES = 32 * 2**20
+#: Largest CSV log read, bytes (the 1-hour paper mission's log is 162 MB).
+MAX_LOG_BYTES = 2**30
+
+#: What ``stat`` calls each kind of file that is not a regular file.
+_FILE_KINDS = (
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def _size_text(n: int) -> str:
+    if n >= 2**30:
+        return f"{n / 2**30:.3g} GiB"
+    return f"{n / 2**20:.3g} MiB" if n >= 2**20 else f"{n:,} bytes"
+
+
+def _not_regular(mode: int, what: str) -> str | None:
+    """Why a file of ``mode`` cannot be read as a ``what`` file, or ``None`` if it can."""
+    if stat.S_ISREG(mode):
+        return None
+    if stat.S_ISDIR(mode):
+        return f"is a directory, expected a {what} file"
+    kind = next((name for test, name in _FILE_KINDS if test(mode)), "a special file")
+    return f"not a regular file ({kind}), expected a {what} file"
+
+
+@contextlib.contextmanager
+def open_regular_file(path: str | Path, what: str, limit: int) -> Iterator[BinaryIO]:
+    """A regular file of at most ``limit`` bytes, open for reading; refused at once otherwise.
+
+    The path is checked with ``stat`` before it is opened (a FIFO, ``/dev/zero``, a socket or
+    a directory is refused without being opened), opened without blocking and checked again
+    on the open descriptor (its size included). Read it with :func:`read_regular_file` to
+    bound the bytes read as well.
+
+    Args:
+        path: The file.
+        what: What it should be, for the message (``"TOML"``, ``"URDF"``, ``"CSV log"``).
+        limit: The largest size admitted, bytes.
 
     Raises:
-        ConfigError: If the file does not exist, cannot be read or is not valid TOML.
+        ConfigError: Naming the file: not found, not a regular file (which kind), too large
+            (its size and the limit), or unreadable (the system's reason).
     """
-    p = Path(path)
+    where = str(path)
     try:
-        with p.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError as exc:
-        raise ConfigError("file not found", path=str(p)) from exc
-    except IsADirectoryError as exc:
-        raise ConfigError("is a directory, expected a TOML file", path=str(p)) from exc
+        problem = _not_regular(os.stat(path).st_mode, what)
+        if problem is not None:
+            raise ConfigError(problem, path=where)
+        flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0)
+        fh = os.fdopen(os.open(path, flags | getattr(os, "O_CLOEXEC", 0)), "rb")
+    except FileNotFoundError:
+        raise ConfigError("file not found", path=where) from None
+    except NotADirectoryError:
+        raise ConfigError("file not found (part of the path is not a folder)", path=where) from None
     except OSError as exc:
-        raise ConfigError(f"cannot read file: {exc.strerror}", path=str(p)) from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"invalid TOML: {exc}", path=str(p)) from exc
+        raise ConfigError(f"cannot read file: {exc.strerror or exc}", path=where) from None
+    with fh:
+        st = os.fstat(fh.fileno())
+        problem = _not_regular(st.st_mode, what)  # replaced since the first check
+        if problem is not None:
+            raise ConfigError(problem, path=where)
+        if st.st_size > limit:
+            raise ConfigError(f"{_too_big(what, limit)} ({_size_text(st.st_size)})", path=where)
+        yield fh
+
+
+def _too_big(what: str, limit: int) -> str:
+    return f"is larger than the {_size_text(limit)} a {what} file may have"
+
+
+def read_regular_file(path: str | Path, what: str, limit: int) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes (:func:`open_regular_file`),
+    read up to ``limit + 1`` bytes: a file that grows while it is read is refused too, and
+    memory is bounded by ``limit``.
+
+    Raises:
+        ConfigError: As :func:`open_regular_file`, or if the file cannot be read.
+    """
+    with open_regular_file(path, what, limit) as fh:
+        try:
+            data = fh.read(limit + 1)
+        except OSError as exc:
+            raise ConfigError(f"cannot read file: {exc.strerror or exc}", path=str(path)) from None
+    if len(data) > limit:
+        raise ConfigError(f"{_too_big(what, limit)} (it grew while it was read)", path=str(path))
+    return data
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file (a regular file of at most :data:`MAX_TOML_BYTES`) into a dict.
+
+    Raises:
+        ConfigError: If the file does not exist, is not a regular file, is too large, cannot
+            be read, is not UTF-8 or is not valid TOML (nested too deeply included).
+    """
+    where = str(path)
+    data = read_regular_file(path, "TOML", MAX_TOML_BYTES)
+    try:
+        return tomllib.loads(data.decode("utf-8"))
     except UnicodeDecodeError as exc:
-        raise ConfigError("invalid TOML: not UTF-8 text", path=str(p)) from exc
+        raise ConfigError(
+            f"invalid TOML: not UTF-8 text (byte {exc.start} is {data[exc.start]:#04x})", path=where
+        ) from None
+    except tomllib.TOMLDecodeError as exc:
+        hint = ""
+        if data.lstrip()[:1] == b"<":
+            hint = (
+                " (the file holds XML: a URDF file is read as URDF when its name ends in .urdf; "
+                "run xacro first on a .xacro file)"
+            )
+        raise ConfigError(f"invalid TOML: {exc}{hint}", path=where) from None
+    except RecursionError:
+        raise ConfigError("invalid TOML: arrays or tables nested too deeply", path=where) from None
 
 
 def _key_of(loc: tuple[int | str, ...]) -> str:

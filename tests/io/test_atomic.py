@@ -10,6 +10,7 @@ import stat
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -205,6 +206,42 @@ def test_a_folder_that_is_not_a_run_is_refused_and_left_untouched(
     assert expected in str(info.value) and str(target) in str(info.value)
     assert sorted(p.name for p in target.iterdir()) == sorted(content)
     assert _leftovers(tmp_path) == []
+
+
+@pytest.mark.tried("special files")
+@pytest.mark.parametrize(
+    ("kind", "name"),
+    [("run", "summary.json"), ("compare", "compare.csv"), ("campaign", "aggregate.json")],
+)
+@pytest.mark.parametrize("special", ["fifo", "dev-zero"])
+def test_a_signature_file_that_is_special_is_refused_at_once_not_read(
+    tmp_path: Path, kind: str, name: str, special: str
+) -> None:
+    # A FIFO named summary.json hung the folder check; /dev/zero as compare.csv was read as one
+    # endless line.
+    target = tmp_path / "out"
+    target.mkdir()
+    if special == "fifo":
+        os.mkfifo(target / name)
+    else:
+        (target / name).symlink_to("/dev/zero")
+    start = time.monotonic()
+    with pytest.raises(OutputError, match="holds no uvms output"), OutputFolder(target, kind):
+        pass
+    assert time.monotonic() - start < 5.0
+    assert [p.name for p in target.iterdir()] == [name]
+
+
+@folders
+def test_a_model_comparison_folder_is_a_comparison(tmp_path: Path) -> None:
+    # Issue 27: a model comparison's compare.csv starts with "model,"; the second run into its
+    # folder was refused as "holds no uvms output".
+    target = tmp_path / "out"
+    target.mkdir()
+    _write(target, {"compare.csv": "model,outcome\nkinematic,success\n"})
+    with OutputFolder(target, "compare") as tmp:
+        _write(tmp, {"compare.csv": "model,outcome\ndynamic,success\n"})
+    assert (target / "compare.csv").read_text().startswith("model,outcome\ndynamic")
 
 
 @folders

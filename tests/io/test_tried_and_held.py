@@ -25,5 +25,7 @@ def test_every_kind_has_cases(run_tool: Callable[..., Any]) -> None:
         "cluster addresses",
         "numeric extremes",
         "summaries",
+        "special files",
+        "URDF files",
     }
     assert all(n > 0 for n in counts.values()), counts

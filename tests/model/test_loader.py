@@ -434,8 +434,8 @@ NEW_BAD_FILES = {
     "unknown_tool_key": (GOOD + "[tool]\nlength_m = 0.1\n", "tool.length_m", "unknown key"),
     "vehicle_size_zero": (
         GOOD + "[vehicle]\nsize_m = [0.5, 0.0, 0.2]\n",
-        "vehicle.size_m",
-        "positive",
+        "vehicle.size_m[1]",
+        "greater than 0",
     ),
     "vehicle_size_nan": (
         GOOD + "[vehicle]\nsize_m = [0.5, nan, 0.2]\n",
@@ -547,3 +547,65 @@ def test_dynamics_negative_damping_raises_config_error_naming_the_key() -> None:
     data["dynamics"]["vehicle"]["linear_damping"][0] = -13.7  # type: ignore[index]
     with pytest.raises(ConfigError, match=r"dynamics\.vehicle\.linear_damping"):
         robot_from_dict(data, path="r.toml")
+
+
+# -- numeric extremes of the robot file's keys ---------------------------------------------------
+
+EXTREMES = (1e308, -1e308, 1e20, -1e20, 1e-300)
+#: Each numeric key of robcutt2.toml (one entry of each array).
+NUMERIC_KEYS = (
+    ("arm", "dh_deg_mm", 0, 0),
+    ("arm", "dh_deg_mm", 1, 1),
+    ("arm", "dh_deg_mm", 1, 2),
+    ("arm", "dh_deg_mm", 0, 3),
+    ("arm", "position_limits_deg", 0, 0),
+    ("arm", "position_limits_deg", 0, 1),
+    ("arm", "velocity_limits_deg_s", 0),
+    ("mount", "position_m", 0),
+    ("mount", "rpy_deg", 2),
+    ("vehicle", "linear_velocity_limits_m_s", 0),
+    ("vehicle", "angular_velocity_limits_deg_s", 1),
+    ("vehicle", "size_m", 0),
+)
+
+
+def _robcutt2_data() -> dict:
+    import tomllib
+    from importlib import resources
+
+    ref = resources.files("uvms") / "data" / "robots" / "robcutt2.toml"
+    data = tomllib.loads(ref.read_text())
+    data["vehicle"]["size_m"] = [0.8, 0.5, 0.3]
+    return data
+
+
+def _key_text(key: tuple) -> str:
+    return f"{key[0]}.{key[1]}" + "".join(f"[{i}]" for i in key[2:])
+
+
+@pytest.mark.tried("numeric extremes")
+@pytest.mark.parametrize("value", EXTREMES, ids=str)
+@pytest.mark.parametrize("key", NUMERIC_KEYS, ids=_key_text)
+def test_a_robot_key_at_an_extreme_is_refused_naming_it_or_gives_a_working_model(key, value):
+    import warnings
+
+    from uvms.cli.model_cmd import model_summary
+
+    data = _robcutt2_data()
+    node = data[key[0]][key[1]]
+    for i in key[2:-1]:
+        node = node[i]
+    node[key[-1]] = value
+    if key[1] == "position_limits_deg" and value < -1e3:  # keep lower <= upper to reach the bound
+        data["arm"]["position_limits_deg"][0] = [value, 1e308]
+    try:
+        robot = robot_from_dict(data, path="robcutt2.toml")
+    except ConfigError as exc:
+        assert str(exc).startswith(f"robcutt2.toml: key '{_key_text(key)}") or (
+            str(exc).startswith("robcutt2.toml: key 'arm.position_limits_deg[0]")
+        ), str(exc)
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        text = model_summary(robot)
+    assert "nan" not in text and "inf" not in text.replace("none", "")

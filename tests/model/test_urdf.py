@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uvms.errors import ConfigError, InputError, UnsupportedError
+from uvms.errors import ConfigError, InputError
 from uvms.model import (
     Robot,
     euler_from_rotation,
@@ -345,16 +345,11 @@ BAD = {
     ),
     "revolute_without_limit": (arm_text(limit=""), None, "revolute joint 'ja' has no <limit>"),
     "zero_axis": (arm_text(axis="0 0 0"), None, "joint 'ja' <axis>: expected a finite non-zero"),
-    "nan_axis": (arm_text(axis="nan 0 1"), None, "joint 'ja' <axis>"),
-    "zero_velocity": (
-        arm_text(limit='<limit lower="-1" upper="1" effort="1" velocity="0"/>'),
-        None,
-        "joint 'ja' <limit velocity>: expected a positive rate",
-    ),
+    "nan_axis": (arm_text(axis="nan 0 1"), None, "joint 'ja' <axis xyz>: expected 3 numbers"),
     "lower_above_upper": (
         arm_text(limit='<limit lower="1" upper="-1" effort="1" velocity="1"/>'),
         None,
-        "joint 'ja' <limit>: expected finite lower <= upper",
+        "joint 'ja' <limit>: expected lower < upper",
     ),
     "unknown_tip": (arm_text(), "nowhere", "tip_link 'nowhere' is not a link of the file"),
     "tip_is_base": (arm_text(), "base", "base_link and tip_link are the same link 'base'"),
@@ -369,14 +364,14 @@ BAD = {
     "two_roots": (
         arm_text(extra='<link name="loose"/>'),
         "b",
-        "the file has 2 root links (base, loose); give base_link",
+        "the file has 2 root links (base, loose): a URDF is one tree",
     ),
-    "not_xml": ("this is not xml <", None, "cannot read URDF"),
+    "not_xml": ("this is not xml <", None, "not well-formed XML: syntax error: line 1"),
     "no_parent": (
         '<robot name="x"><link name="a"/><joint name="j" type="fixed"><child link="a"/>'
         "</joint></robot>",
         None,
-        "cannot read URDF",
+        "joint 'j' has no <parent>",
     ),
 }
 
@@ -410,7 +405,9 @@ def test_missing_urdf_file_and_directory_raise_config_error(tmp_path) -> None:
         read_urdf_arm(tmp_path)
 
 
-def test_missing_yourdfpy_raises_unsupported_error_naming_the_extra(monkeypatch) -> None:
-    monkeypatch.setitem(sys.modules, "yourdfpy", None)  # import yourdfpy -> ImportError
-    with pytest.raises(UnsupportedError, match=r"pip install 'uvms\[urdf\]'"):
-        read_urdf_arm(SKEW_URDF, tip_link="tcp")
+def test_urdf_import_needs_no_optional_package(monkeypatch) -> None:
+    # The file is read by the standard library (uvms.model.urdf_xml); yourdfpy and lxml are
+    # test oracles only.
+    for name in ("yourdfpy", "lxml", "lxml.etree"):
+        monkeypatch.setitem(sys.modules, name, None)  # import name -> ImportError
+    assert read_urdf_arm(SKEW_URDF, tip_link="tcp").joint_names == ("j1", "j2", "j3", "j4", "j5")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -49,5 +50,31 @@ def test_a_bad_log_file_is_an_input_error_naming_the_file(
 
 
 def test_a_folder_given_as_the_log_is_an_input_error(tmp_path: Path) -> None:
-    with pytest.raises(InputError, match="cannot read the log"):
+    with pytest.raises(InputError, match="is a directory, expected a CSV log file"):
         Log.read_csv(tmp_path)
+
+
+@pytest.mark.tried("special files")
+@pytest.mark.parametrize("special", ["dev-zero", "fifo", "directory", "too-large"])
+def test_a_log_that_is_not_a_regular_file_of_bounded_size_is_refused_at_once(
+    tmp_path: Path, special: str
+) -> None:
+    path = tmp_path / "log.csv"
+    if special == "dev-zero":
+        path.symlink_to("/dev/zero")
+    elif special == "fifo":
+        os.mkfifo(path)
+    elif special == "directory":
+        path.mkdir()
+    else:
+        with path.open("wb") as fh:
+            fh.truncate(2**31)  # sparse, 2 GiB
+    expected = {
+        "dev-zero": "not a regular file (a character device), expected a CSV log file",
+        "fifo": "not a regular file (a FIFO (named pipe)), expected a CSV log file",
+        "directory": "is a directory, expected a CSV log file",
+        "too-large": "is larger than the 1 GiB a CSV log file may have (2 GiB)",
+    }[special]
+    with pytest.raises(InputError) as info:
+        Log.read_csv(path)
+    assert str(info.value) == f"{path}: {expected}"

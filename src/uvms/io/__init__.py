@@ -4,7 +4,8 @@
   (a run's folder replaced as a whole, on its own file system);
 - :mod:`uvms.io.signals`: SIGTERM and SIGHUP unwind like Ctrl-C (:class:`Terminated`).
 
-This package depends on :mod:`uvms.errors` only, so every layer may write through it.
+This package depends on :mod:`uvms.errors` and :mod:`uvms._config` (its bounded reader of
+regular files) only, so every layer may write through it.
 """
 
 from uvms.io.atomic import (

@@ -44,7 +44,8 @@ from pathlib import Path
 from types import TracebackType
 from typing import IO, Any
 
-from uvms.errors import InputError, OutputError, describe_os_error
+from uvms._config import read_regular_file
+from uvms.errors import ConfigError, InputError, OutputError, describe_os_error
 from uvms.io.signals import deferred_signals
 
 __all__ = [
@@ -236,24 +237,34 @@ class AtomicFile:
 # --------------------------------------------------------------------------- folder kinds
 
 
+#: Largest signature file read to recognise a folder uvms wrote, bytes.
+_SIGNATURE_BYTES = 16 * 2**20
+
+
+def _signature(path: Path) -> str | None:
+    """The text of a regular signature file (bounded), or ``None`` if it is not one."""
+    try:
+        return read_regular_file(path, "signature", _SIGNATURE_BYTES).decode("utf-8")
+    except (ConfigError, UnicodeDecodeError):  # a FIFO, a device, too large, not text
+        return None
+
+
 def _json_with(name: str, keys: Sequence[str]) -> Callable[[Path], bool]:
     def check(folder: Path) -> bool:
+        text = _signature(folder / name)
         try:
-            data = json.loads((folder / name).read_text(encoding="utf-8"))
-        except (OSError, ValueError):
+            data = None if text is None else json.loads(text)
+        except ValueError:
             return False
         return isinstance(data, dict) and all(k in data for k in keys)
 
     return check
 
 
-def _csv_with(name: str, first: str) -> Callable[[Path], bool]:
+def _csv_with(name: str, firsts: Sequence[str]) -> Callable[[Path], bool]:
     def check(folder: Path) -> bool:
-        try:
-            with (folder / name).open(encoding="utf-8") as fh:
-                return fh.readline().startswith(first)
-        except (OSError, ValueError):
-            return False
+        text = _signature(folder / name)
+        return text is not None and text.startswith(tuple(firsts))
 
     return check
 
@@ -269,7 +280,7 @@ FOLDER_KINDS: dict[str, tuple[str, str, Callable[[Path], bool]]] = {
     "compare": (
         "the output of a comparison",
         "compare.csv",
-        _csv_with("compare.csv", "method,"),
+        _csv_with("compare.csv", ("method,", "model,")),  # methods or simulation models
     ),
     "campaign": (
         "the output of a campaign",

@@ -11,6 +11,7 @@ every other key is SI (m, rad, s). See ``docs/robot-files.md``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -18,7 +19,21 @@ import numpy as np
 from numpy.typing import ArrayLike
 from pydantic import AfterValidator, AllowInfNan, Field, Strict, field_validator, model_validator
 
-from uvms._config import Num, StrictModel, bundled_names, read_named_toml, validate
+from uvms._config import (
+    MAX_ANGLE_DEG,
+    MAX_JOINT_DEG,
+    MAX_JOINTS,
+    MAX_POSITION_M,
+    MAX_RATE_DEG_S,
+    MAX_SPEED_M_S,
+    AngleDeg,
+    Coord,
+    Num,
+    StrictModel,
+    bundled_names,
+    read_named_toml,
+    validate,
+)
 from uvms.errors import ConfigError, InputError
 from uvms.model.dynamics_params import DynamicsSchema, dynamics_from_schema
 from uvms.model.robot import DEFAULT_VEHICLE_SIZE_M, Robot
@@ -28,26 +43,48 @@ from uvms.model.urdf import mount_in_body_frame, read_urdf_arm, robot_from_urdf
 __all__ = ["bundled_robots", "load_robot", "robot_from_dict"]
 
 
-def _not_nan(value: float) -> float:
-    if math.isnan(value):
-        raise ValueError("NaN is not a limit: give a number, or -inf/inf for no limit")
-    return value
+def _within(bound: float, units: str) -> Callable[[float], float]:
+    """The check of a limit: a number within ``+-bound`` or -inf / inf (TOML's ``inf``) for
+    none; never NaN."""
+
+    def check(value: float) -> float:
+        if math.isnan(value):
+            raise ValueError("NaN is not a limit: give a number, or -inf/inf for no limit")
+        if math.isfinite(value) and abs(value) > bound:
+            raise ValueError(
+                f"expected a limit within +-{bound:.6g} {units}, or -inf/inf for none, "
+                f"got {value:g}"
+            )
+        return value
+
+    return check
 
 
-# Numbers are strict: an int or a float, never a string ("67") or a boolean coerced to one.
-Row4 = tuple[Num, Num, Num, Num]
-Triple = tuple[Num, Num, Num]
-#: A limit: a number, or -inf / inf (TOML's ``inf``) for none; never NaN.
-Limit = Annotated[float, Strict(), AllowInfNan(True), AfterValidator(_not_nan)]
-LimitPair = tuple[Limit, Limit]
+# Numbers are strict: an int or a float, never a string ("67") or a boolean coerced to one,
+# and bounded like the mission keys (uvms._config): lengths within +-MAX_POSITION_M m, angles
+# within +-MAX_ANGLE_DEG, joint limits within +-MAX_JOINT_DEG, rates up to MAX_RATE_DEG_S.
+_MAX_ANGLE_RAD = math.radians(MAX_ANGLE_DEG)
+LengthMm = Annotated[Num, Field(ge=-MAX_POSITION_M * 1e3, le=MAX_POSITION_M * 1e3)]
+AngleRad = Annotated[Num, Field(ge=-_MAX_ANGLE_RAD, le=_MAX_ANGLE_RAD)]
+RowDegMm = tuple[AngleDeg, LengthMm, LengthMm, AngleDeg]
+RowRadM = tuple[AngleRad, Coord, Coord, AngleRad]
+Triple = tuple[Coord, Coord, Coord]
+Size = Annotated[Num, Field(gt=0.0, le=MAX_POSITION_M)]
+#: Joint position limits (deg or rad) and rate limits (deg/s or rad/s, m/s): +-inf for none.
+_Limit = Annotated[float, Strict(), AllowInfNan(True)]
+LimitDeg = Annotated[_Limit, AfterValidator(_within(MAX_JOINT_DEG, "deg"))]
+LimitRad = Annotated[_Limit, AfterValidator(_within(math.radians(MAX_JOINT_DEG), "rad"))]
+RateDeg = Annotated[_Limit, AfterValidator(_within(MAX_RATE_DEG_S, "deg/s"))]
+RateRad = Annotated[_Limit, AfterValidator(_within(math.radians(MAX_RATE_DEG_S), "rad/s"))]
+SpeedLimit = Annotated[_Limit, AfterValidator(_within(MAX_SPEED_M_S, "m/s"))]
 
 
 class _PoseSchema(StrictModel):
     """A fixed pose: ``position_m`` and ``rpy_deg`` or ``rpy_rad`` (``R = Rz Ry Rx``)."""
 
     position_m: Triple = (0.0, 0.0, 0.0)
-    rpy_deg: Triple | None = None
-    rpy_rad: Triple | None = None
+    rpy_deg: tuple[AngleDeg, AngleDeg, AngleDeg] | None = None
+    rpy_rad: tuple[AngleRad, AngleRad, AngleRad] | None = None
 
     @model_validator(mode="after")
     def _one_rpy(self) -> _PoseSchema:
@@ -65,10 +102,10 @@ class _PoseSchema(StrictModel):
 
 
 class _ArmSchema(StrictModel):
-    dh_deg_mm: list[Row4] | None = Field(
+    dh_deg_mm: list[RowDegMm] | None = Field(
         default=None, description="rows [theta_offset_deg, d_mm, a_mm, alpha_deg]"
     )
-    dh: list[Row4] | None = Field(
+    dh: list[RowRadM] | None = Field(
         default=None, description="rows [theta_offset_rad, d_m, a_m, alpha_rad]"
     )
     urdf: str | None = Field(default=None, description="URDF file, relative to this file")
@@ -76,16 +113,18 @@ class _ArmSchema(StrictModel):
     tip_link: str | None = None
     urdf_frame: Literal["flu", "frd"] | None = None
     joint_names: list[str] | None = None
-    position_limits_deg: list[LimitPair] | None = None
-    position_limits_rad: list[LimitPair] | None = None
+    position_limits_deg: list[tuple[LimitDeg, LimitDeg]] | None = None
+    position_limits_rad: list[tuple[LimitRad, LimitRad]] | None = None
     continuous: list[Annotated[bool, Strict()]] | None = None
-    velocity_limits_deg_s: list[Limit] | None = None
-    velocity_limits_rad_s: list[Limit] | None = None
+    velocity_limits_deg_s: list[RateDeg] | None = None
+    velocity_limits_rad_s: list[RateRad] | None = None
 
     @field_validator("dh_deg_mm", "dh", mode="before")
     @classmethod
     def _rows_are_lists(cls, v: Any) -> Any:
         if isinstance(v, list):
+            if len(v) > MAX_JOINTS:
+                raise ValueError(f"{len(v)} rows, more than the {MAX_JOINTS} joints of a uvms arm")
             for i, row in enumerate(v):
                 if isinstance(row, list) and len(row) != 4:
                     raise ValueError(
@@ -115,9 +154,9 @@ class _ArmSchema(StrictModel):
 
 
 class _VehicleSchema(StrictModel):
-    linear_velocity_limits_m_s: tuple[Limit, Limit, Limit] | None = None
-    angular_velocity_limits_deg_s: tuple[Limit, Limit, Limit] | None = None
-    size_m: Triple = DEFAULT_VEHICLE_SIZE_M
+    linear_velocity_limits_m_s: tuple[SpeedLimit, SpeedLimit, SpeedLimit] | None = None
+    angular_velocity_limits_deg_s: tuple[RateDeg, RateDeg, RateDeg] | None = None
+    size_m: tuple[Size, Size, Size] = DEFAULT_VEHICLE_SIZE_M
 
 
 class _RobotSchema(StrictModel):
@@ -305,7 +344,8 @@ def bundled_robots() -> list[str]:
 
 
 def _is_urdf(name_or_path: str | Path) -> bool:
-    return Path(str(name_or_path)).suffix.lower() == ".urdf"
+    """A ``.urdf`` file, or a ``.xacro`` one (refused with the hint to run xacro)."""
+    return Path(str(name_or_path)).suffix.lower() in (".urdf", ".xacro")
 
 
 def load_robot(

@@ -1,8 +1,9 @@
 """URDF import: the serial chain from a base link to a tip link, as a :class:`Chain` (no DH).
 
-The file is read with `yourdfpy <https://github.com/clemense/yourdfpy>`_ (optional extra
-``uvms[urdf]``), without meshes and without a scene graph: only the ``<joint>`` elements
-matter. Along the path from ``base_link`` to ``tip_link``:
+The file is read strictly (:mod:`uvms.model.urdf_xml`: a regular file of bounded size,
+well-formed XML, every number checked) and checked as a tree: every joint's parent and child
+are links of the file, no link is the child of two joints, there is one root link and no
+cycle. Along the path from ``base_link`` to ``tip_link``:
 
 - each joint contributes its ``<origin>``, ``T = Trans(xyz) Rz(yaw) Ry(pitch) Rx(roll)``
   (URDF's ``rpy``, the same ``R = Rz Ry Rx`` order as uvms's attitude, CONVENTIONS.md);
@@ -17,10 +18,14 @@ link, and ``F_n`` is the tip link's frame in the base link's frame. Joint offset
 ``theta`` is the URDF joint position.
 
 Joint limits come from ``<limit lower upper velocity>`` (rad, rad/s); a continuous joint has
-infinite position limits; a missing ``velocity`` means no rate limit. ``<safety_controller>``,
-``<calibration>`` and ``<dynamics>`` are ignored. A prismatic, planar or floating joint, or a
-``<mimic>`` joint on the path is refused with an error naming the joint (uvms arms are chains
-of independent revolute joints); so is a tree that branches where no ``tip_link`` was given.
+infinite position limits; a missing ``velocity`` means no rate limit, and so does
+``velocity="0"``: exporters write 0 for "not set" (a moving joint that may not move is a fixed
+joint). A revolute joint's range may not be empty (URDF's default ``lower = upper = 0`` is
+refused, naming the joint). ``<safety_controller>``, ``<calibration>`` and ``<dynamics>`` are
+ignored. A prismatic, planar or floating joint, or a ``<mimic>`` joint on the path is refused
+with an error naming the joint (uvms arms are chains of independent revolute joints); so is a
+tree that branches where no ``tip_link`` was given, and a chain of more than
+:data:`uvms._config.MAX_JOINTS` moving joints.
 
 Frames: ROS descriptions use the FLU body frame (x forward, y left, z up); uvms uses FRD
 (x forward, y starboard, z down). ``R_FRD_FLU = Rx(pi)`` (CONVENTIONS.md, "URDF frames"), so a
@@ -32,16 +37,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal, NoReturn
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uvms._config import MAX_JOINTS
 from uvms._validation import FloatArray, frozen
-from uvms.errors import ConfigError, InputError, UnsupportedError
+from uvms.errors import ConfigError, InputError
 from uvms.model.chain import AXIS_NORM_TOL, Chain
 from uvms.model.robot import Robot
 from uvms.model.rotations import as_rigid_transform
+from uvms.model.urdf_xml import UrdfJoint, UrdfRobot, read_urdf
 
 __all__ = [
     "FRAMES",
@@ -61,9 +68,6 @@ T_FRD_FLU: FloatArray = frozen(np.diag([1.0, -1.0, -1.0, 1.0]))
 #: Joint types that move the chain, and the one that is folded away.
 _MOVING = ("revolute", "continuous")
 _FIXED = "fixed"
-
-#: The optional dependency and the extra that installs it.
-_EXTRA_HINT = "URDF import needs the optional package yourdfpy: pip install 'uvms[urdf]'"
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,115 +95,126 @@ class UrdfArm:
     path: str
 
 
-def _yourdfpy() -> Any:
-    try:
-        import yourdfpy
-    except ImportError as exc:
-        raise UnsupportedError(_EXTRA_HINT) from exc
-    return yourdfpy
+def _names(items: list[str], most: int = 12) -> str:
+    return ", ".join(items[:most]) + (", ..." if len(items) > most else "")
 
 
-def _load(path: Path) -> Any:
-    """The parsed URDF (yourdfpy ``URDF``), without meshes or scene graph."""
-    yourdfpy = _yourdfpy()
-    if not path.is_file():
-        what = "is a directory, expected a URDF file" if path.is_dir() else "file not found"
-        raise ConfigError(what, path=str(path))
-    try:
-        return yourdfpy.URDF.load(
-            str(path),
-            build_scene_graph=False,
-            build_collision_scene_graph=False,
-            load_meshes=False,
-            load_collision_meshes=False,
-        )
-    except Exception as exc:  # yourdfpy and lxml raise many kinds; all mean a bad file
-        raise ConfigError(
-            f"cannot read URDF ({type(exc).__name__}: {exc})", path=str(path)
-        ) from None
+class _Tree:
+    """The links and joints of a file, checked to be one tree (module docstring)."""
 
+    def __init__(self, robot: UrdfRobot) -> None:
+        self.path = robot.path
+        self.links = set(robot.links)
+        self.order = {name: i for i, name in enumerate(robot.links)}
+        self.parent_joint: dict[str, UrdfJoint] = {}
+        self.children: dict[str, list[UrdfJoint]] = {name: [] for name in robot.links}
+        for joint in robot.joints:
+            for role, link in (("parent", joint.parent), ("child", joint.child)):
+                if link not in self.links:
+                    self.fail(
+                        f"joint '{joint.name}' names {role} link '{link}', which is not a "
+                        f"<link> of the file (line {joint.line})"
+                    )
+            if joint.child in self.parent_joint:
+                other = self.parent_joint[joint.child].name
+                self.fail(
+                    f"link '{joint.child}' is the child of joints '{other}' and '{joint.name}': "
+                    "a URDF must be a tree"
+                )
+            self.parent_joint[joint.child] = joint
+            self.children[joint.parent].append(joint)
+        self.root = self._root(robot)
 
-def _origin(joint: Any, path: str) -> FloatArray:
-    T = np.eye(4) if joint.origin is None else np.array(joint.origin, dtype=np.float64)
-    try:
-        return as_rigid_transform(T, f"joint '{joint.name}' <origin>")
-    except InputError as exc:
-        raise ConfigError(str(exc), path=path) from None
+    def fail(self, message: str) -> NoReturn:
+        raise ConfigError(message, path=self.path)
+
+    def _root(self, robot: UrdfRobot) -> str:
+        if not robot.links:
+            self.fail("the file has no <link>")
+        roots = [name for name in robot.links if name not in self.parent_joint]
+        if len(roots) > 1:
+            self.fail(
+                f"the file has {len(roots)} root links ({_names(roots)}): a URDF is one tree, "
+                "every link but one the child of a joint"
+            )
+        reached = set(roots)
+        stack = list(roots)
+        while stack:
+            for joint in self.children[stack.pop()]:
+                reached.add(joint.child)
+                stack.append(joint.child)
+        unreached = [name for name in robot.links if name not in reached]
+        if unreached:
+            self.fail(self._cycle(unreached[0]))
+        return roots[0]
+
+    def _cycle(self, link: str) -> str:
+        """The message for the cycle above ``link`` (a link no root reaches)."""
+        seen: list[str] = []
+        while link not in seen:
+            seen.append(link)
+            link = self.parent_joint[link].parent
+        down = list(reversed(seen[seen.index(link) :]))  # parent to child, round the cycle
+        first = min(range(len(down)), key=lambda k: self.order[down[k]])
+        down = down[first:] + down[:first]
+        below = down[1:] + down[:1]  # the child of each link of the cycle
+        joints = [f"'{self.parent_joint[child].name}'" for child in below]
+        path = " -> ".join([*down, down[0]])
+        return f"joints {_names(joints)} form a cycle (links {path}): a URDF must be a tree"
+
+    def check_link(self, name: str, what: str) -> None:
+        if name not in self.links:
+            known = sorted(self.links)
+            self.fail(f"{what} '{name}' is not a link of the file (links: {_names(known)})")
+
+    def default_tip(self, base: str) -> str:
+        link = base
+        while self.children[link]:
+            if len(self.children[link]) > 1:
+                names = ", ".join(f"'{j.name}'" for j in self.children[link])
+                self.fail(
+                    f"the chain branches at link '{link}' into joints {names}: give tip_link "
+                    "(uvms model FILE --tip LINK)"
+                )
+            link = self.children[link][0].child
+        return link
+
+    def path_joints(self, base: str, tip: str) -> list[UrdfJoint]:
+        joints: list[UrdfJoint] = []
+        link = tip
+        while link != base:
+            joint = self.parent_joint.get(link)
+            if joint is None:
+                self.fail(
+                    f"tip_link '{tip}' is not below base_link '{base}' "
+                    f"(going up from the tip ends at root link '{link}')"
+                )
+            joints.append(joint)
+            link = joint.parent
+        joints.reverse()
+        return joints
 
 
 def _path_joints(
-    robot: Any, base_link: str | None, tip_link: str | None, path: str
-) -> tuple[str, str, list[Any]]:
+    robot: UrdfRobot, base_link: str | None, tip_link: str | None
+) -> tuple[str, str, list[UrdfJoint]]:
     """``(base, tip, joints)``: the joints from ``base`` to ``tip``, in order."""
-    links = [link.name for link in robot.links]
-    parent_joint: dict[str, Any] = {}
-    children: dict[str, list[Any]] = {name: [] for name in links}
-    for joint in robot.joints:
-        if joint.child in parent_joint:
-            other = parent_joint[joint.child].name
-            raise ConfigError(
-                f"link '{joint.child}' is the child of joints '{other}' and '{joint.name}': "
-                "a URDF must be a tree",
-                path=path,
-            )
-        parent_joint[joint.child] = joint
-        children.setdefault(joint.parent, []).append(joint)
-        children.setdefault(joint.child, [])
-    known = sorted(children)
-
-    def check_link(name: str, what: str) -> None:
-        if name not in children:
-            shown = ", ".join(known[:12]) + (", ..." if len(known) > 12 else "")
-            raise ConfigError(
-                f"{what} '{name}' is not a link of the file (links: {shown})", path=path
-            )
-
-    if base_link is None:
-        roots = [name for name in known if name not in parent_joint]
-        if len(roots) != 1:
-            raise ConfigError(
-                f"cannot choose the base link: the file has {len(roots)} root links "
-                f"({', '.join(roots)}); give base_link",
-                path=path,
-            )
-        base_link = roots[0]
-    check_link(base_link, "base_link")
-    if tip_link is None:
-        link = base_link
-        while children[link]:
-            if len(children[link]) > 1:
-                names = ", ".join(f"'{j.name}'" for j in children[link])
-                raise ConfigError(
-                    f"the chain branches at link '{link}' into joints {names}: give tip_link "
-                    "(uvms model FILE --tip LINK)",
-                    path=path,
-                )
-            link = children[link][0].child
-        tip_link = link
-    check_link(tip_link, "tip_link")
-    joints: list[Any] = []
-    link = tip_link
-    while link != base_link:
-        joint = parent_joint.get(link)
-        if joint is None:
-            raise ConfigError(
-                f"tip_link '{tip_link}' is not below base_link '{base_link}' "
-                f"(going up from the tip ends at root link '{link}')",
-                path=path,
-            )
-        joints.append(joint)
-        link = joint.parent
-    joints.reverse()
+    tree = _Tree(robot)
+    base = tree.root if base_link is None else base_link
+    tree.check_link(base, "base_link")
+    tip = tree.default_tip(base) if tip_link is None else tip_link
+    tree.check_link(tip, "tip_link")
+    joints = tree.path_joints(base, tip)
     if not joints:
-        raise ConfigError(f"base_link and tip_link are the same link '{base_link}'", path=path)
-    return base_link, tip_link, joints
+        raise ConfigError(f"base_link and tip_link are the same link '{base}'", path=robot.path)
+    return base, tip, joints
 
 
-def _check_joint(joint: Any, path: str) -> None:
+def _check_joint(joint: UrdfJoint, path: str) -> None:
     kind = joint.type
     if joint.mimic is not None and kind != _FIXED:
         raise ConfigError(
-            f"joint '{joint.name}' mimics joint '{joint.mimic.joint}': mimic joints are not "
+            f"joint '{joint.name}' mimics joint '{joint.mimic}': mimic joints are not "
             "supported (every uvms joint is independent)",
             path=path,
         )
@@ -211,10 +226,10 @@ def _check_joint(joint: Any, path: str) -> None:
         )
 
 
-def _axis(joint: Any, path: str) -> FloatArray:
-    axis = np.array(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=np.float64)
-    norm = float(np.linalg.norm(axis)) if axis.shape == (3,) else math.nan
-    if axis.shape != (3,) or not np.all(np.isfinite(axis)) or norm < AXIS_NORM_TOL:
+def _axis(joint: UrdfJoint, path: str) -> FloatArray:
+    axis = np.array((1.0, 0.0, 0.0)) if joint.axis is None else np.array(joint.axis)
+    norm = math.hypot(*axis)  # no overflow for large components
+    if not (math.isfinite(norm) and norm >= AXIS_NORM_TOL):
         raise ConfigError(
             f"joint '{joint.name}' <axis>: expected a finite non-zero 3-vector, got "
             f"{axis.tolist()}",
@@ -223,18 +238,12 @@ def _axis(joint: Any, path: str) -> FloatArray:
     return axis / norm
 
 
-def _limits(joint: Any, path: str) -> tuple[float, float, float]:
-    """``(lower, upper, velocity)`` of a moving joint, rad and rad/s."""
+def _limits(joint: UrdfJoint, path: str) -> tuple[float, float, float]:
+    """``(lower, upper, velocity)`` of a moving joint, rad and rad/s (module docstring)."""
     limit = joint.limit
     velocity = math.inf
-    if limit is not None and limit.velocity is not None:
-        velocity = float(limit.velocity)
-        if not velocity > 0:  # also NaN
-            raise ConfigError(
-                f"joint '{joint.name}' <limit velocity>: expected a positive rate (rad/s), "
-                f"got {velocity}",
-                path=path,
-            )
+    if limit is not None and limit.velocity:  # None or 0: not set
+        velocity = limit.velocity
     if joint.type == "continuous":
         return -math.inf, math.inf, velocity
     if limit is None:
@@ -243,11 +252,13 @@ def _limits(joint: Any, path: str) -> tuple[float, float, float]:
             "'continuous' for a joint without position limits)",
             path=path,
         )
-    lower = 0.0 if limit.lower is None else float(limit.lower)  # URDF default: 0
-    upper = 0.0 if limit.upper is None else float(limit.upper)
-    if not (math.isfinite(lower) and math.isfinite(upper)) or lower > upper:
+    lower = 0.0 if limit.lower is None else limit.lower  # URDF default: 0
+    upper = 0.0 if limit.upper is None else limit.upper
+    if not lower < upper:
         raise ConfigError(
-            f"joint '{joint.name}' <limit>: expected finite lower <= upper, got [{lower}, {upper}]",
+            f"revolute joint '{joint.name}' <limit>: expected lower < upper, got [{lower:g}, "
+            f"{upper:g}] rad (a missing lower or upper is 0); give its range, or type "
+            "'continuous' for a joint without position limits",
             path=path,
         )
     return lower, upper, velocity
@@ -268,15 +279,16 @@ def read_urdf_arm(
         The :class:`UrdfArm`.
 
     Raises:
-        UnsupportedError: If yourdfpy is not installed (``pip install 'uvms[urdf]'``).
-        ConfigError: Naming the file and the link or joint that is wrong: an unreadable file,
-            an unknown link, a tip not below the base, a branching tree without ``tip_link``,
-            a prismatic/planar/floating or mimic joint on the path, a bad origin, axis or limit.
+        ConfigError: Naming the file and the link or joint that is wrong: a file that is not
+            a regular file, too large or not well-formed XML, a tree that is not one tree
+            (cycles, several roots, a joint naming a link the file lacks), an unknown link, a
+            tip not below the base, a branching tree without ``tip_link``, a
+            prismatic/planar/floating or mimic joint on the path, a bad origin, axis or limit.
     """
     p = Path(path)
     where = str(p)
-    robot = _load(p).robot
-    base, tip, joints = _path_joints(robot, base_link, tip_link, where)
+    robot = read_urdf(p)
+    base, tip, joints = _path_joints(robot, base_link, tip_link)
     fixed: list[FloatArray] = []
     axes: list[FloatArray] = []
     names: list[str] = []
@@ -285,7 +297,7 @@ def read_urdf_arm(
     X = np.eye(4)
     for joint in joints:
         _check_joint(joint, where)
-        X = X @ _origin(joint, where)
+        X = X @ joint.origin
         if joint.type == _FIXED:
             continue
         fixed.append(X)
@@ -299,6 +311,12 @@ def read_urdf_arm(
         raise ConfigError(
             f"no revolute or continuous joint between '{base}' and '{tip}'", path=where
         )
+    if len(axes) > MAX_JOINTS:
+        raise ConfigError(
+            f"the chain from '{base}' to '{tip}' has {len(axes)} moving joints, more than the "
+            f"{MAX_JOINTS} of a uvms arm",
+            path=where,
+        )
     fixed.append(X)
     chain = Chain(fixed=np.array(fixed), axes=np.array(axes), offsets=np.zeros(len(axes)))
     return UrdfArm(
@@ -308,7 +326,7 @@ def read_urdf_arm(
         joint_velocity_limits=frozen(np.array(rates, dtype=np.float64)),
         base_link=base,
         tip_link=tip,
-        robot_name=str(robot.name or p.stem),
+        robot_name=robot.name,
         path=where,
     )
 
@@ -364,7 +382,6 @@ def robot_from_urdf(
         description: Free text.
 
     Raises:
-        UnsupportedError: If yourdfpy is not installed.
         ConfigError: For a bad file (see :func:`read_urdf_arm`).
         InputError: For a bad ``mount``, ``frame`` or ``tool``.
     """

@@ -24,6 +24,8 @@ from pydantic import (
 from uvms._config import (
     MAX_ANGLE_DEG,
     MAX_POSITION_M,
+    MAX_RATE_DEG_S,
+    MAX_SPEED_M_S,
     AngleDeg,
     Coord,
     Gain,
@@ -98,10 +100,6 @@ MAX_STEPS = 1_000_000_000
 #: The wall-time estimate's rate: steps per second of the NumPy reference loop on one core
 #: (rounded down from about 1,400 measured for the paper's mission on the test machine).
 REFERENCE_STEPS_PER_S = 1_000
-#: Largest object speed and linear velocity limit, m/s.
-MAX_SPEED_M_S = 1e3
-#: Largest angular velocity limit (vehicle and joints), deg/s.
-MAX_RATE_DEG_S = 1e5
 #: Range of a diagonal weight of W.
 MIN_WEIGHT, MAX_WEIGHT = 1e-9, 1e9
 #: Range of a damping parameter (epsilon, lambda_max, lam, lambda0, w0): below 1e-9 the
@@ -726,7 +724,7 @@ def _robot_file(ref: str, path: str | None) -> str:
         )
     if not p.is_absolute() and path is not None:
         p = Path(path).parent / p
-    if not p.is_file():
+    if not p.exists():  # a FIFO or a device is refused by the reader, naming its kind
         hint = f" (the bundled robot is robot = '{p.stem}')" if p.stem in names else ""
         raise ConfigError(
             f"no robot file {str(p)!r} (a path is relative to the mission file){hint}",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -10,8 +11,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from uvms._config import MAX_LOG_BYTES, open_regular_file
 from uvms._validation import FloatArray
-from uvms.errors import InputError, UnsupportedError, describe_os_error
+from uvms.errors import ConfigError, InputError, UnsupportedError, describe_os_error
 from uvms.model.robot import Robot
 from uvms.simulation.layout import LogLayout
 from uvms.tasks.base import Task
@@ -74,13 +76,16 @@ class Log:
         """
         p = Path(path)
         try:
-            with p.open() as fh:
+            with open_regular_file(p, "CSV log", MAX_LOG_BYTES) as raw:
+                fh = io.TextIOWrapper(raw, encoding="utf-8")
                 header = fh.readline().strip().split(",")
-            with warnings.catch_warnings():  # a header without rows is an empty log
-                warnings.simplefilter("ignore", UserWarning)
-                data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
-        except FileNotFoundError:
-            raise InputError(f"{p}: no such log file") from None
+                with warnings.catch_warnings():  # a header without rows is an empty log
+                    warnings.simplefilter("ignore", UserWarning)
+                    data = np.loadtxt(fh, delimiter=",", ndmin=2)
+        except ConfigError as exc:
+            if exc.bare_message == "file not found":
+                raise InputError(f"{p}: no such log file") from None
+            raise InputError(str(exc)) from None
         except OSError as exc:
             raise InputError(f"{p}: cannot read the log ({describe_os_error(exc)})") from None
         except (ValueError, UnicodeDecodeError) as exc:
