@@ -129,6 +129,43 @@ def test_compare_model_puts_kinematic_and_dynamic_side_by_side_with_a_tracking_f
     assert rows["dynamic"].rstrip().split("|")[-3].strip() != "-"
 
 
+def test_a_model_comparison_runs_twice_into_its_folder_titled_as_models(tmp_path: Path) -> None:
+    # Issue 27: the second run into the same folder (also the default runs/<name>-compare/)
+    # was refused ("holds no uvms output"), and compare.html said "methods side by side".
+    mission = _short_bluerov(tmp_path, duration=0.1)
+    for _ in range(2):
+        proc = _uvms(
+            "compare", str(mission), "--model", "kinematic,dynamic", "--html", cwd=tmp_path
+        )
+        assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "runs" / "bluerov-grasp-compare"
+    page = (out / "compare.html").read_text()
+    assert "simulation models side by side: kinematic, dynamic" in page
+    assert "methods side by side" not in page
+
+
+def test_compare_on_the_compiled_backend_runs_what_it_can_and_says_what_it_left_out(
+    tmp_path: Path,
+) -> None:
+    # Issue 27: `uvms compare paper-grasp --backend numba` always failed ("hqp ... the compiled
+    # loop cannot") with no hint.
+    out = tmp_path / "cmp"
+    proc = _uvms(
+        "compare", str(_short_mission(tmp_path, 0.1)), "--backend", "numba", "--out", str(out)
+    )
+    assert proc.returncode == 0, proc.stderr
+    warned = [line for line in proc.stderr.splitlines() if line.startswith("uvms: warning:")]
+    assert len(warned) == 1 and "backend 'numba' cannot run method 'hqp'" in warned[0], warned
+    assert "compared without it" in warned[0]
+    table = (out / "compare.md").read_text()
+    for method in ("paper", "augmented", "classical", "icat"):
+        assert f"| {method} |" in table
+    assert "| hqp |" not in table
+    assert "Left out: hqp (backend 'numba' cannot run it:" in table
+    rows = (out / "compare.csv").read_text().splitlines()
+    assert [r.split(",")[0] for r in rows[1:]] == ["paper", "augmented", "classical", "icat"]
+
+
 def test_compare_model_dynamic_on_a_robot_without_dynamics_exits_2_in_one_line(
     tmp_path: Path,
 ) -> None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -20,9 +21,10 @@ from uvms.cli.main import default_folder
 from uvms.cli.run_cmd import check_log_memory
 from uvms.control.engines import BACKENDS
 from uvms.control.priority import METHODS
-from uvms.errors import InputError
+from uvms.errors import InputError, UnsupportedError, UvmsWarning
 from uvms.io.atomic import OutputFolder
-from uvms.simulation.mission import LONG_MISSION_STEPS, MODELS, load_mission
+from uvms.simulation.engine import open_runner
+from uvms.simulation.mission import LONG_MISSION_STEPS, MODELS, Mission, load_mission
 from uvms.simulation.result import Result
 from uvms.simulation.simulate import simulate
 
@@ -118,6 +120,62 @@ def parse_models(text: str) -> list[str]:
     return models
 
 
+def runnable(
+    missions: dict[str, Mission], backend: str, what: str
+) -> tuple[dict[str, Mission], dict[str, str]]:
+    """The runs of a comparison that ``backend`` can run, and why it cannot run the others.
+
+    ``"auto"`` and ``"numpy"`` run every one (``"auto"`` takes the reference where the compiled
+    backend cannot, and says so); ``"numba"`` is asked for each run (its runner is opened, which
+    checks every feature at once, before anything runs).
+
+    Args:
+        missions: The runs by label (a method or a model).
+        backend: The ``--backend`` given.
+        what: ``"method"`` or ``"model"``, for the messages.
+
+    Returns:
+        ``(runs, left_out)``: the runs to make, in order, and ``{label: reason}``.
+
+    Raises:
+        UnsupportedError: If the backend runs none of them (the message says how to choose).
+    """
+    if backend != "numba":
+        return dict(missions), {}
+    runs: dict[str, Mission] = {}
+    left: dict[str, str] = {}
+    for label, mission in missions.items():
+        try:
+            open_runner(mission, backend)
+        except UnsupportedError as exc:
+            left[label] = str(exc)
+        else:
+            runs[label] = mission
+    if not runs:
+        reasons = "; ".join(f"{label}: {reason}" for label, reason in left.items())
+        raise UnsupportedError(
+            f"--backend {backend} runs none of the {what}s compared ({reasons}); use "
+            "--backend auto (the reference where the compiled backend cannot) or numpy"
+        )
+    for label, reason in left.items():
+        warnings.warn(
+            UvmsWarning(
+                f"backend '{backend}' cannot run {what} '{label}' ({reason}); compared without "
+                f"it: {', '.join(runs)} (--backend auto runs every {what})"
+            ),
+            stacklevel=2,
+        )
+    return runs, left
+
+
+def left_out_note(left: dict[str, str], backend: str) -> str:
+    """The line of ``compare.md`` that names the runs left out, or ``""``."""
+    if not left:
+        return ""
+    parts = [f"{label} (backend '{backend}' cannot run it: {why})" for label, why in left.items()]
+    return "Left out: " + "; ".join(parts) + "\n\n"
+
+
 def _fmt(value: Any) -> str:
     if value is None:
         return "-"
@@ -191,24 +249,23 @@ def compare(
     m = load_mission(mission, allow_long=allow_long)
     chosen = None if models is None else parse_models(models)
     missions = (
-        {method: m for method in METHODS}
+        {method: m.with_method(method) for method in METHODS}
         if chosen is None
         else {model: m.with_model(model) for model in chosen}
     )
     columns = COLUMNS if chosen is None else MODEL_COLUMNS
     what = "priority methods" if chosen is None else "simulation models"
+    missions, left = runnable(missions, backend, "method" if chosen is None else "model")
     check_log_memory(m, copies=len(missions), hint="use uvms run --stream per run")
     folder = out if out is not None else default_folder(m.name, "-compare")
     with OutputFolder(folder, "compare") as tmp:  # checked before the runs
         ensure_compiled(backend)
-        if chosen is None:
-            results = {method: simulate(m, method=method, backend=backend) for method in METHODS}
-        else:
-            results = {label: simulate(mm, backend=backend) for label, mm in missions.items()}
+        results = {label: simulate(mm, backend=backend) for label, mm in missions.items()}
         columns = comparison_columns(results, columns)
         rows = comparison_rows(results, columns)
         table = markdown_table(rows, columns)
-        (tmp / "compare.md").write_text(f"# {m.name}: {what} compared\n\n{table}")
+        note = left_out_note(left, backend)
+        (tmp / "compare.md").write_text(f"# {m.name}: {what} compared\n\n{note}{table}")
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=[k for k, _ in columns])
         writer.writeheader()

@@ -491,10 +491,11 @@ def replay_payload(
     lower, upper = _scene_bounds(np.vstack(points), extras)
     longest = max(range(len(runs)), key=lambda k: len(runs[k].log["t"]))
     m = first.mission
+    compared = "simulation models" if len({r.mission.model for r in runs}) > 1 else "methods"
     title = (
         f"{m.name} — method '{m.method}', {m.robot.name}"
         if not compare
-        else f"{m.name} — methods side by side: {', '.join(labels)} ({m.robot.name})"
+        else f"{m.name} — {compared} side by side: {', '.join(labels)} ({m.robot.name})"
     )
     return {
         "format": FORMAT,
