@@ -104,6 +104,13 @@ KINDS: dict[str, str] = {
         "1e400, `1_0`; 65 moving joints; xacro files and unexpanded macros; exporters' "
         '`velocity="0"` and empty ranges; agreement with yourdfpy'
     ),
+    "key errors": (
+        "keys whose error named another key, no file or a schema's internal name: `[seabed]` "
+        "with both forms, neither, half a plane, a huge normal, a NaN point, a typo; "
+        "`disturbances.stuck_joint` and a current observer without surge damping under the "
+        "dynamic model; a partial `[simulation.velocity_controller]` with a typo, a short "
+        "array, a word, a zero limit"
+    ),
 }
 
 

@@ -212,8 +212,15 @@ def _key_of(loc: tuple[int | str, ...]) -> str:
     return "".join(parts)
 
 
+def _rank(err: Any) -> int:
+    """Which of several problems to name: an unknown key first (a misspelt key is usually why
+    another is missing), a missing key last; file order among equals (``min`` is stable)."""
+    return {"extra_forbidden": 0, "missing": 2}.get(err["type"], 1)
+
+
 def validate(model: type[M], data: Any, path: str | None) -> M:
-    """Validate ``data`` against ``model``; the first problem becomes a :class:`ConfigError`.
+    """Validate ``data`` against ``model``; one problem becomes a :class:`ConfigError`: an
+    unknown key first, a missing one last, else the first (:func:`_rank`).
 
     Args:
         model: The pydantic schema.
@@ -226,7 +233,7 @@ def validate(model: type[M], data: Any, path: str | None) -> M:
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors(include_url=False)[0]
+        err = min(exc.errors(include_url=False), key=_rank)
         key = _key_of(tuple(err["loc"]))
         msg = err["msg"]
         if err["type"] == "extra_forbidden":

@@ -27,5 +27,6 @@ def test_every_kind_has_cases(run_tool: Callable[..., Any]) -> None:
         "summaries",
         "special files",
         "URDF files",
+        "key errors",
     }
     assert all(n > 0 for n in counts.values()), counts

@@ -122,7 +122,7 @@ def test_bluerov_grasp_under_the_dynamic_model_reaches_the_object() -> None:
     assert s["max_thrust_fraction"] < 1.0
 
 
-def test_a_dynamic_observer_without_damping_on_an_axis_is_an_input_error_on_both_backends() -> None:
+def test_a_dynamic_observer_without_damping_on_an_axis_is_refused_when_the_mission_is_built():
     data = _bluerov(1.0, simulation={"model": "dynamic"})
     data["control"]["current_observer"] = {"time_constant_s": 1.0}
     mission = mission_from_dict(data)
@@ -138,7 +138,5 @@ def test_a_dynamic_observer_without_damping_on_an_axis_is_an_input_error_on_both
         ],
     )
     robot = replace(mission.robot, chain=None, dynamics=replace(params, vehicle=vehicle))
-    undamped = replace(mission, robot=robot)
-    for backend in ("numpy", "numba"):
-        with pytest.raises(uvms.InputError, match=r"current_observer.*surge, sway and heave"):
-            uvms.simulate(undamped, backend=backend)
+    with pytest.raises(uvms.InputError, match=r"current_observer.*surge, sway and heave"):
+        replace(mission, robot=robot)  # before any backend runs it

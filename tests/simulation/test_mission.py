@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import math
 import tomllib
 import warnings
 from dataclasses import fields, replace
@@ -586,12 +587,129 @@ def test_dynamic_settings_on_a_kinematic_mission_are_a_key_error(key: str) -> No
     assert info.value.key is not None and info.value.key.startswith("simulation")
 
 
-def test_a_stuck_joint_under_the_dynamic_model_is_refused_by_name() -> None:
+@pytest.mark.tried("key errors")
+def test_a_stuck_joint_under_the_dynamic_model_names_the_file_and_the_key() -> None:
+    # Issue 27: the error named no file.
     data = _bluerov_dict()
     data["simulation"] = {"model": "dynamic"}
     data["disturbances"] = {"stuck_joint": {"joint": 1}}
-    with pytest.raises(uvms.UnsupportedError, match="stuck_joint"):
-        mission_from_dict(data)
+    with pytest.raises(ConfigError) as info:
+        mission_from_dict(data, path="m.toml")
+    assert info.value.path == "m.toml" and info.value.key == "disturbances.stuck_joint"
+    assert "not modelled under model 'dynamic'" in str(info.value)
+
+
+def _bluerov_robot_without_damping(tmp_path: Path, axis: int) -> str:
+    ref = resources.files("uvms") / "data" / "robots" / "bluerov2-heavy-alpha5.toml"
+    text = ref.read_text()
+    robot = tomllib.loads(text)
+    vehicle = robot["dynamics"]["vehicle"]
+    vehicle["linear_damping"][axis] = 0.0
+    vehicle["quadratic_damping"][axis] = 0.0
+    lines = [line for line in text.splitlines() if line.startswith(("linear_damping", "quadratic"))]
+    for line in lines:
+        key = line.split("=")[0].strip()
+        text = text.replace(line, f"{key} = {vehicle[key]}")
+    (tmp_path / "robot.toml").write_text(text)
+    return "robot.toml"
+
+
+@pytest.mark.tried("key errors")
+def test_a_current_observer_on_a_robot_without_surge_damping_is_a_load_error(
+    tmp_path: Path,
+) -> None:
+    # Issue 27: the run started, then the plant refused it with no file named.
+    data = _bluerov_dict()
+    data["robot"] = _bluerov_robot_without_damping(tmp_path, axis=0)
+    data["simulation"] = {"model": "dynamic"}
+    data["control"]["current_observer"] = {"time_constant_s": 2.0}
+    with pytest.raises(ConfigError) as info:
+        mission_from_dict(data, path=str(tmp_path / "m.toml"))
+    assert info.value.path == str(tmp_path / "m.toml")
+    assert info.value.key == "control.current_observer"
+    assert "damping > 0 on surge, sway and heave" in str(info.value)
+    data["control"].pop("current_observer")
+    mission = mission_from_dict(data, path=str(tmp_path / "m.toml"))
+    with pytest.raises(uvms.InputError, match=r"control\.current_observer"):
+        replace(mission, observer_time_constant=2.0)
+
+
+@pytest.mark.tried("key errors")
+def test_a_partial_velocity_controller_takes_the_default_gains() -> None:
+    # Issue 27: a table with only feedforward_at demanded kp_1_s.
+    data = _bluerov_dict()
+    data["simulation"] = {"model": "dynamic", "velocity_controller": {"feedforward_at": "measured"}}
+    m = mission_from_dict(data, path="m.toml")
+    assert m.velocity_gains is not None and m.velocity_gains.feedforward_at == "measured"
+    np.testing.assert_array_equal(m.velocity_gains.kp, np.full(6, 8.0))
+    np.testing.assert_array_equal(m.velocity_gains.ki, np.full(6, 16.0))
+
+
+@pytest.mark.tried("key errors")
+@pytest.mark.parametrize(
+    ("table", "key", "fragment"),
+    [
+        ({"kp_1_s": [1] * 6, "feedforwad_at": "measured"}, "feedforwad_at", "unknown key"),
+        ({"kp_1_s": [1] * 5}, "kp_1_s[5]", "missing entry"),
+        ({"ki_1_s2": [1] * 6, "kp_1_s": "fast"}, "kp_1_s", "valid tuple"),
+        ({"integrator_limit": [0] * 6}, "integrator_limit[0]", "greater than 0"),
+    ],
+    ids=["typo", "short", "word", "zero-limit"],
+)
+def test_a_bad_velocity_controller_key_is_named_not_a_missing_gain(
+    table: dict[str, Any], key: str, fragment: str
+) -> None:
+    data = _bluerov_dict()
+    data["simulation"] = {"model": "dynamic", "velocity_controller": table}
+    with pytest.raises(ConfigError) as info:
+        mission_from_dict(data, path="m.toml")
+    assert info.value.key == f"simulation.velocity_controller.{key}", str(info.value)
+    assert fragment in str(info.value)
+
+
+@pytest.mark.tried("numeric extremes")
+@pytest.mark.parametrize("step", [1e-9, 0.0, -1e-3, 1e308, 11.0])
+def test_an_integration_step_out_of_range_is_refused_naming_the_key(step: float) -> None:
+    # Issue 26: 1e-9 was accepted: 5e9 integration steps for a 5 s mission, no warning.
+    data = _bluerov_dict()
+    data["simulation"] = {"model": "dynamic", "integration_step_s": step}
+    with pytest.raises(ConfigError) as info:
+        mission_from_dict(data, path="m.toml")
+    assert info.value.key == "simulation.integration_step_s"
+
+
+@pytest.mark.tried("numeric extremes")
+def test_a_fine_integration_step_is_counted_by_the_long_run_guard_with_its_estimate() -> None:
+    data = _bluerov_dict()  # 2,500 control steps of 0.01 s
+    data["simulation"] = {"model": "dynamic", "integration_step_s": 1e-6}
+    with pytest.raises(ConfigError) as info:
+        mission_from_dict(data, path="m.toml")
+    text = str(info.value)
+    assert info.value.key == "simulation.integration_step_s"
+    assert "25,000,000 integration steps" in text and "(10,000 per control step" in text
+    assert "about 6.9 hours of wall time" in text and "--allow-long" in text
+    m = mission_from_dict(data, path="m.toml", allow_long=True)
+    assert m.n_inner == 10_000
+
+
+@pytest.mark.tried("numeric extremes")
+def test_more_integration_steps_than_any_mission_may_have_are_refused_even_when_allowed() -> None:
+    data = _bluerov_dict()
+    data.update(dt_s=10.0, duration_s=1e6)  # 1e5 control steps of 1e7 integration steps each
+    data["tasks"] = data["tasks"][:1]
+    data["simulation"] = {"model": "dynamic", "integration_step_s": 1e-6}
+    with pytest.raises(ConfigError) as info:
+        mission_from_dict(data, path="m.toml", allow_long=True)
+    assert info.value.key == "simulation.integration_step_s"
+    assert "1e+12 integration steps" in str(info.value) and "1,000,000,000" in str(info.value)
+
+
+@pytest.mark.tried("numeric extremes")
+def test_the_api_refuses_an_integration_step_the_file_would_refuse() -> None:
+    mission = mission_from_dict({**_bluerov_dict(), "simulation": {"model": "dynamic"}})
+    for step in (1e-12, math.nan, -1.0, math.inf):
+        with pytest.raises(uvms.InputError, match="integration_step"):
+            replace(mission, integration_step=step)
 
 
 def test_with_model_switches_both_ways() -> None:
@@ -718,3 +836,63 @@ def test_mission_weights_of_the_wrong_shape_are_an_input_error() -> None:
     mission = uvms.load_mission("paper-grasp")
     with pytest.raises(InputError, match=r"weights: expected shape \(10, 10\), got \(3, 3\)"):
         replace(mission, weights=np.eye(3))
+
+
+# -- [seabed]: errors name the user's key ---------------------------------------------------------
+
+
+@pytest.mark.tried("key errors")
+@pytest.mark.parametrize(
+    ("seabed", "key", "fragment"),
+    [
+        (
+            {"depth_m": 5.0, "point_m": [0, 0, 5], "normal": [0, 0, -1]},
+            "seabed",
+            "give depth_m (a flat seabed) or point_m and normal (a plane), not both",
+        ),
+        ({}, "seabed", "give depth_m (a flat seabed) or point_m and normal (a plane)"),
+        ({"point_m": [0, 0, 5]}, "seabed", "a plane needs point_m and normal: normal is missing"),
+        ({"normal": [0, 0, -1]}, "seabed", "a plane needs point_m and normal: point_m is missing"),
+        ({"point_m": [0, 0, 5], "normal": [0, 0, -1e300]}, "seabed.normal[2]", "greater than"),
+        ({"point_m": [math.nan, 0, 5], "normal": [0, 0, -1]}, "seabed.point_m[0]", "finite"),
+        ({"depth_m": math.inf}, "seabed.depth_m", "finite"),
+        ({"depth_m": "deep"}, "seabed.depth_m", "valid number"),
+        ({"depth": 5.0}, "seabed.depth", "unknown key"),
+        ({"point_m": [0, 0, 5], "normal": [0, 0, 1]}, "seabed.normal", "must point up"),
+        ({"point_m": [0, 0, 5], "normal": [0, 0, 0]}, "seabed.normal", "non-zero"),
+    ],
+    ids=[
+        "both",
+        "neither",
+        "no-normal",
+        "no-point",
+        "huge-normal",
+        "nan-point",
+        "inf-depth",
+        "word-depth",
+        "typo",
+        "down-normal",
+        "zero-normal",
+    ],
+)
+def test_a_bad_seabed_names_the_users_key_not_a_schema_member(
+    seabed: dict[str, Any], key: str, fragment: str
+) -> None:
+    # Issue 26: the errors named pydantic's internal _FlatSeabedSchema and a key not at fault.
+    data = _paper_dict()
+    data["seabed"] = seabed
+    with pytest.raises(ConfigError) as info:
+        mission_from_dict(data, path="m.toml")
+    text = str(info.value)
+    assert info.value.key == key and fragment in text, text
+    assert "Schema" not in text and info.value.path == "m.toml"
+
+
+def test_both_forms_of_seabed_still_load() -> None:
+    flat = mission_from_dict({**_paper_dict(), "seabed": {"depth_m": 5.0}})
+    plane = mission_from_dict(
+        {**_paper_dict(), "seabed": {"point_m": [0.0, 0.0, 5.0], "normal": [0.0, 0.0, -2.0]}}
+    )
+    assert flat.seabed is not None and plane.seabed is not None
+    np.testing.assert_array_equal(flat.seabed.point_m, plane.seabed.point_m)
+    np.testing.assert_array_equal(flat.seabed.normal, plane.seabed.normal)

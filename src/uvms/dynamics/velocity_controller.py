@@ -45,11 +45,12 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
-from uvms._config import Num, StrictModel
+from uvms._config import MAX_GAIN, MAX_INTEGRAL, Num, StrictModel
 from uvms._validation import FloatArray, as_vector, frozen
 from uvms.errors import InputError
 
 __all__ = [
+    "DEFAULT_BANDWIDTH_RAD_S",
     "FEEDFORWARD_AT",
     "VelocityControllerSchema",
     "VelocityGains",
@@ -202,17 +203,24 @@ def integrator_rate(
     return np.where(stop, 0.0, nu_error)
 
 
-_NonNeg = Annotated[Num, Field(ge=0)]
-_Pos = Annotated[Num, Field(gt=0)]
+#: The bandwidth of the low-level controller's default gains, rad/s: every axis's error
+#: follows ``s^2 + 2 w s + w^2`` (:meth:`VelocityGains.uniform`), ``K_p = 8 1/s``,
+#: ``K_i = 16 1/s^2``. A mission's ``[simulation.velocity_controller]`` that leaves out
+#: ``kp_1_s`` or ``ki_1_s2`` takes these.
+DEFAULT_BANDWIDTH_RAD_S = 4.0
+
+_NonNeg = Annotated[Num, Field(ge=0, le=MAX_GAIN)]
+_Pos = Annotated[Num, Field(gt=0, le=MAX_INTEGRAL)]
 _Gains6 = tuple[_NonNeg, _NonNeg, _NonNeg, _NonNeg, _NonNeg, _NonNeg]
 _Limits6 = tuple[_Pos, _Pos, _Pos, _Pos, _Pos, _Pos]
 
 
 class VelocityControllerSchema(StrictModel):
-    """A mission's low-level controller table (the lead wires it into the mission file)."""
+    """A mission's low-level controller table; a gain left out is the default's
+    (:data:`DEFAULT_BANDWIDTH_RAD_S`)."""
 
-    kp_1_s: _Gains6 = Field(description="proportional gains, 1/s")
-    ki_1_s2: _Gains6 = Field(description="integral gains, 1/s^2")
+    kp_1_s: _Gains6 | None = Field(default=None, description="proportional gains, 1/s")
+    ki_1_s2: _Gains6 | None = Field(default=None, description="integral gains, 1/s^2")
     integrator_limit: _Limits6 | None = Field(default=None, description="m and rad")
     feedforward_coriolis: bool = True
     feedforward_damping: bool = True
@@ -226,9 +234,10 @@ def gains_from_schema(schema: VelocityControllerSchema) -> VelocityGains:
     Raises:
         InputError: On a negative gain or a non-positive integrator limit.
     """
+    default = VelocityGains.uniform(DEFAULT_BANDWIDTH_RAD_S)
     return VelocityGains(
-        kp=np.array(schema.kp_1_s),
-        ki=np.array(schema.ki_1_s2),
+        kp=default.kp if schema.kp_1_s is None else np.array(schema.kp_1_s),
+        ki=default.ki if schema.ki_1_s2 is None else np.array(schema.ki_1_s2),
         integrator_limit=(
             np.full(6, np.inf)
             if schema.integrator_limit is None

@@ -26,6 +26,7 @@ from uvms.dynamics.state import NU, POSITION, QUATERNION, rotation_of_quaternion
 from uvms.errors import InputError
 from uvms.simulation.layout import LogLayout
 from uvms.simulation.mission import Mission
+from uvms.simulation.observer import check_dynamic_observer
 
 __all__ = ["DynamicPlant", "dynamics_model"]
 
@@ -59,15 +60,7 @@ class DynamicPlant:
         self.tau: FloatArray | None = None
         self._nu_previous = np.zeros(6)
         if mission.observer_time_constant is not None:
-            cv = self.model.controller_vehicle
-            if np.any(cv.linear_damping[:3] + cv.quadratic_damping[:3] <= 0.0):
-                raise InputError(
-                    f"mission {mission.name!r}: control.current_observer under the dynamic "
-                    "model needs damping > 0 on surge, sway and heave (the robot's "
-                    f"dynamics.vehicle linear/quadratic damping), got linear "
-                    f"{cv.linear_damping[:3].tolist()}, quadratic "
-                    f"{cv.quadratic_damping[:3].tolist()}"
-                )
+            check_dynamic_observer(self.model.controller_vehicle)
 
     def drift_sample(self) -> FloatArray | None:
         """The raw current the dynamic observer takes at this state (world frame, m/s):

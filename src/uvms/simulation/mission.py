@@ -44,6 +44,7 @@ from uvms.control.damping import DAMPING_NAMES, DampingRule, resolve_damping
 from uvms.control.priority import METHODS
 from uvms.dynamics.integrate import inner_steps
 from uvms.dynamics.velocity_controller import (
+    DEFAULT_BANDWIDTH_RAD_S,
     VelocityControllerSchema,
     VelocityGains,
     gains_from_schema,
@@ -66,6 +67,7 @@ from uvms.simulation.disturbances import (
     DisturbancesSchema,
     disturbances_from_schema,
 )
+from uvms.simulation.observer import check_dynamic_observer
 from uvms.simulation.profiles import Profile
 from uvms.simulation.result import log_columns
 from uvms.tasks import TASK_TYPES, Task
@@ -111,7 +113,7 @@ MIN_DAMPING, MAX_DAMPING = 1e-9, 1e3
 MODELS = ("kinematic", "dynamic")
 #: The low-level velocity controller when a dynamic mission gives none: every axis's error
 #: follows ``s^2 + 2 w s + w^2`` with ``w`` = this, rad/s (``VelocityGains.uniform``).
-DEFAULT_VELOCITY_BANDWIDTH = 4.0
+DEFAULT_VELOCITY_BANDWIDTH = DEFAULT_BANDWIDTH_RAD_S
 
 Seconds = Annotated[Num, Field(ge=0.0, le=MAX_DURATION_S)]
 Speed = Annotated[Num, Field(ge=-MAX_SPEED_M_S, le=MAX_SPEED_M_S)]
@@ -284,13 +286,26 @@ class _LimitsSchema(StrictModel):
     saturation: Literal["levels", "uniform"] = "levels"
 
 
-class _FlatSeabedSchema(StrictModel):
-    depth_m: Coord
+class _SeabedSchema(StrictModel):
+    """Flat at ``depth_m``, or the plane through ``point_m`` with the upward ``normal``: one
+    table, so that an error names the user's key (a union would name its members)."""
 
+    depth_m: Coord | None = None
+    point_m: Vec3 | None = None
+    normal: Vec3 | None = None
 
-class _PlaneSeabedSchema(StrictModel):
-    point_m: Vec3
-    normal: Vec3
+    @model_validator(mode="after")
+    def _one_form(self) -> _SeabedSchema:
+        forms = "give depth_m (a flat seabed) or point_m and normal (a plane)"
+        plane = [k for k in ("point_m", "normal") if getattr(self, k) is not None]
+        if self.depth_m is not None and plane:
+            raise ValueError(f"{forms}, not both")
+        if self.depth_m is None and not plane:
+            raise ValueError(forms)
+        if len(plane) == 1:
+            missing = "normal" if plane == ["point_m"] else "point_m"
+            raise ValueError(f"a plane needs point_m and normal: {missing} is missing")
+        return self
 
 
 class _ObstacleSchema(StrictModel):
@@ -302,7 +317,7 @@ class _SimulationSchema(StrictModel):
     # "kinematic": zeta applied exactly (the paper); "dynamic": the vehicle-manipulator's
     # dynamics under the kinematic controller (uvms.dynamics, docs/dynamics.md).
     model: Literal["kinematic", "dynamic"] = "kinematic"
-    integration_step_s: Annotated[Num, Field(gt=0.0, le=MAX_DT_S)] | None = None
+    integration_step_s: Annotated[Num, Field(ge=MIN_DT_S, le=MAX_DT_S)] | None = None
     velocity_controller: VelocityControllerSchema | None = None
 
     @model_validator(mode="after")
@@ -329,7 +344,7 @@ class _MissionSchema(StrictModel):
     tasks: list[_TaskSchema]
     # What tasks may refer to: a seabed plane (flat at depth_m, or through point_m with an
     # upward normal) and spherical obstacles (uvms.model.environment).
-    seabed: _FlatSeabedSchema | _PlaneSeabedSchema | None = None
+    seabed: _SeabedSchema | None = None
     obstacles: list[_ObstacleSchema] = Field(default_factory=list)
     success_tolerance_m: Annotated[Num, Field(gt=0.0, le=MAX_POSITION_M)] = 0.01
     # Optional current, sensor noise and faults (uvms.simulation.disturbances).
@@ -503,6 +518,8 @@ class Mission:
                 f"duration: {self.duration:g} s is more than the {MAX_STEPS:,} steps of "
                 f"dt = {self.dt:g} s a mission may have"
             )
+        if self.model == "dynamic":
+            _check_dynamic(self)
         if not isinstance(self.tasks, tuple | list) or not self.tasks:
             raise InputError(f"tasks: expected a sequence of TaskSpec, got {self.tasks!r}")
         for i, spec in enumerate(self.tasks):
@@ -583,6 +600,27 @@ class Mission:
         raise InputError(f"model: expected 'kinematic' or 'dynamic', got {model!r}")
 
 
+def _check_dynamic(mission: Mission) -> None:
+    """The dynamic model's own bounds: its integration step (as the file's key) and the work
+    it makes, and a current observer it can run (:func:`check_dynamic_observer`)."""
+    step = mission.integration_step
+    if isinstance(step, bool) or not isinstance(step, int | float | np.floating):
+        raise InputError(f"integration_step: expected a number of seconds, got {step!r}")
+    if not MIN_DT_S <= step <= MAX_DT_S:  # also NaN
+        raise InputError(
+            f"integration_step: expected a step in [{MIN_DT_S:g}, {MAX_DT_S:g}] s, got {step}"
+        )
+    total = mission.steps * mission.n_inner
+    if total > MAX_STEPS:
+        raise InputError(
+            f"integration_step: {total:.3g} integration steps (duration / integration_step) are "
+            f"more than the {MAX_STEPS:,} a mission may have"
+        )
+    assert mission.robot.dynamics is not None  # checked by the caller
+    if mission.observer_time_constant is not None:
+        check_dynamic_observer(mission.robot.dynamics.vehicle)
+
+
 def _check_method(method: str) -> None:
     if method not in METHODS:
         raise ControlError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
@@ -601,7 +639,7 @@ def _context(m: _MissionSchema, robot: Robot) -> TaskContext:
     """The mission as the task entries see it (:class:`uvms.tasks.file_keys.TaskContext`)."""
     seabed: Seabed | None = None
     try:
-        if isinstance(m.seabed, _FlatSeabedSchema):
+        if m.seabed is not None and m.seabed.depth_m is not None:
             seabed = Seabed.flat(m.seabed.depth_m)
         elif m.seabed is not None:
             seabed = Seabed(np.array(m.seabed.point_m), np.array(m.seabed.normal))
@@ -763,17 +801,36 @@ def _check_steps(m: _MissionSchema) -> int:
     return steps
 
 
-def _check_long(steps: int, columns: int, allowed: bool) -> None:
-    if steps <= LONG_MISSION_STEPS or allowed:
+def _check_long(steps: int, columns: int, allowed: bool, inner: int = 0) -> None:
+    """Refuse a long mission unless allowed, with its estimate: more than
+    :data:`LONG_MISSION_STEPS` control steps, or as many integration steps of the dynamic
+    model (``inner`` per control step; each counted as one step of the estimate), or more
+    than :data:`MAX_STEPS` integration steps even when allowed."""
+    integration = steps * inner
+    per_step = f" ({inner:,} per control step of dt_s)"
+    if integration > MAX_STEPS:
+        raise ConfigError(
+            f"{integration:.3g} integration steps{per_step} are more than the {MAX_STEPS:,} a "
+            f"mission may have (about {_duration(MAX_STEPS / REFERENCE_STEPS_PER_S)} at "
+            f"{REFERENCE_STEPS_PER_S:,} steps/s); use a larger integration_step_s or a shorter "
+            "duration_s",
+            key="simulation.integration_step_s",
+        )
+    if max(steps, integration) <= LONG_MISSION_STEPS or allowed:
         return
     gib = (steps + 1) * columns * 8 / 2**30
+    work = f"{steps:,} steps (duration_s / dt_s)"
+    key = "duration_s"
+    if integration > LONG_MISSION_STEPS:
+        work = f"{integration:,} integration steps{per_step} and {steps:,} control steps"
+        key = "simulation.integration_step_s"
     raise ConfigError(
-        f"{steps:,} steps (duration_s / dt_s) is a long mission (more than "
-        f"{LONG_MISSION_STEPS:,}): about {_duration(steps / REFERENCE_STEPS_PER_S)} of wall "
-        f"time at {REFERENCE_STEPS_PER_S:,} steps/s, and a {gib:.2g} GiB log in memory "
+        f"{work} is a long mission (more than {LONG_MISSION_STEPS:,}): about "
+        f"{_duration((steps + integration) / REFERENCE_STEPS_PER_S)} of wall time at "
+        f"{REFERENCE_STEPS_PER_S:,} steps/s, and a {gib:.2g} GiB log in memory "
         "(uvms run --stream keeps memory bounded); to run it, set allow_long = true in the "
         "mission or pass --allow-long",
-        key="duration_s",
+        key=key,
     )
 
 
@@ -920,10 +977,15 @@ def mission_from_dict(
             except InputError as exc:
                 raise ConfigError(str(exc), key="simulation.velocity_controller") from None
         columns = len(log_columns(robot, [s.task for s in specs]))
+        inner = 0
+        if sim.model == "dynamic":
+            assert robot.dynamics is not None
+            inner = inner_steps(m.dt_s, sim.integration_step_s or robot.dynamics.integration_step)
         _check_long(
             steps,
             columns + (3 if m.object.velocity_m_s is not None else 0),
             allow_long or m.allow_long,
+            inner,
         )
         return Mission(
             name=m.name,
@@ -961,8 +1023,20 @@ def mission_from_dict(
         if exc.path is None and path is not None:
             raise ConfigError(exc.bare_message, path=path, key=exc.key) from None
         raise
-    except InputError as exc:
+    except (InputError, UnsupportedError) as exc:  # from Mission: its argument, as a file key
+        name, _, message = str(exc).partition(": ")
+        if name in _FILE_KEYS:
+            raise ConfigError(message, path=path, key=_FILE_KEYS[name]) from None
         raise ConfigError(str(exc), path=path, key="tasks") from None
+
+
+#: The file key of each :class:`Mission` argument an error of the mission's checks names.
+_FILE_KEYS = {
+    "integration_step": "simulation.integration_step_s",
+    "control.current_observer": "control.current_observer",
+    "disturbances.stuck_joint": "disturbances.stuck_joint",
+    "simulation.model": "simulation.model",
+}
 
 
 def bundled_missions() -> list[str]:

@@ -54,8 +54,28 @@ import numpy as np
 
 from uvms._validation import FloatArray
 from uvms.errors import InputError
+from uvms.model.dynamics_params import VehicleParams
 
-__all__ = ["CurrentObserver", "integrate_error", "observer_gain"]
+__all__ = ["CurrentObserver", "check_dynamic_observer", "integrate_error", "observer_gain"]
+
+
+def check_dynamic_observer(vehicle: VehicleParams) -> None:
+    """Refuse the current observer under the dynamic model for a vehicle it cannot estimate on.
+
+    Under the dynamic model the observer reads the current out of the velocity controller's
+    damping model (module docstring): it needs damping on surge, sway and heave.
+
+    Raises:
+        InputError: Naming ``control.current_observer`` and the damping given, if a linear
+            plus quadratic damping of surge, sway or heave is not > 0.
+    """
+    linear, quadratic = vehicle.linear_damping[:3], vehicle.quadratic_damping[:3]
+    if np.any(linear + quadratic <= 0.0):
+        raise InputError(
+            "control.current_observer: under the dynamic model the observer needs damping > 0 "
+            "on surge, sway and heave (the robot's dynamics.vehicle linear/quadratic damping), "
+            f"got linear {linear.tolist()}, quadratic {quadratic.tolist()}"
+        )
 
 
 def integrate_error(integral: FloatArray, error: FloatArray, dt: float, limit: float) -> FloatArray:
