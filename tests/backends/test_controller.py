@@ -390,3 +390,55 @@ def test_a_new_compiled_controller_starts_with_every_inequality_row_off(mission:
             del junk
         got = Controller(robot, tasks, "paper", backend="numba").solve(q, refs)
         np.testing.assert_allclose(got, expected, rtol=0.0, atol=1e-9)
+
+
+# -- a task of another number of joints: the same error on every backend ------------------------
+
+
+def _wrong_joint_tasks(n: int) -> list[Task]:
+    from uvms.tasks import JointLimits
+
+    return [
+        JointLimits(-np.ones(n), np.ones(n), buffer=0.2),
+        JointConfiguration(np.zeros(n)),
+    ]
+
+
+@pytest.mark.tried("backend agreement")
+@pytest.mark.parametrize("n", [1, 3, 5, 9])
+@pytest.mark.parametrize("which", [0, 1], ids=["joint_limits", "joint_configuration"])
+def test_a_joint_task_of_another_size_is_the_same_input_error_on_every_backend(
+    n: int, which: int
+) -> None:
+    # Issue 26: with 3 limits for RobCutt II's 4 joints the compiled backend returned a command
+    # (-0.09 rad/s on joints 1-2); with 5 it raised an UnsupportedError about an internal term
+    # and "auto" fell back to the reference.
+    robot = uvms.load_robot("robcutt2")
+    task = _wrong_joint_tasks(n)[which]
+    messages = set()
+    for backend in ("numpy", "numba", "auto"):
+        with pytest.raises(InputError) as info:
+            Controller(robot, [task], backend=backend)
+        messages.add(str(info.value))
+    with pytest.raises(InputError) as info:
+        FastController(robot, [task])
+    messages.add(str(info.value))
+    assert len(messages) == 1, messages
+    assert f"{n} joint" in messages.pop()
+
+
+@pytest.mark.tried("backend agreement")
+@pytest.mark.parametrize("n", [3, 5])
+def test_a_mission_with_a_joint_task_of_another_size_is_refused_before_any_backend(n: int) -> None:
+    from uvms.simulation.mission import TaskSpec
+
+    base = load_mission("paper-grasp")
+    for task in _wrong_joint_tasks(n):
+        with pytest.raises(InputError, match=f"{n} joint"):
+            Mission(**{**_fields(base), "tasks": (*base.tasks, TaskSpec(task))})
+
+
+def _fields(mission: Mission) -> dict:
+    from dataclasses import fields
+
+    return {f.name: getattr(mission, f.name) for f in fields(mission) if f.init}

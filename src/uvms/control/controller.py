@@ -31,8 +31,12 @@ Reference = tuple[ArrayLike, ArrayLike]
 Box = tuple[FloatArray, FloatArray]
 
 
-def check_method_and_tasks(method: object, tasks: Sequence[object]) -> None:
-    """Raise :class:`ControlError` for an unknown method, a non-task or duplicate task names."""
+def check_method_and_tasks(
+    method: object, tasks: Sequence[object], robot: object = None
+) -> None:
+    """Raise :class:`ControlError` for an unknown method, a non-task or duplicate task names,
+    and :class:`InputError` for a task that cannot be one of ``robot``'s
+    (:meth:`Task.check_robot`; every backend calls this)."""
     if not isinstance(method, str) or method not in METHODS:
         raise ControlError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     if isinstance(tasks, str | bytes) or not isinstance(tasks, Sequence):
@@ -43,6 +47,9 @@ def check_method_and_tasks(method: object, tasks: Sequence[object]) -> None:
     names = [t.name for t in tasks]  # type: ignore[attr-defined]
     if len(set(names)) != len(names):
         raise ControlError(f"tasks: names must be distinct, got {names}")
+    if isinstance(robot, Robot):
+        for task in tasks:
+            task.check_robot(robot)  # type: ignore[attr-defined]
 
 
 class Controller:
@@ -96,7 +103,7 @@ class Controller:
         rtol: float = DEFAULT_RTOL,
         saturate: bool = False,
     ) -> None:
-        check_method_and_tasks(method, tasks)
+        check_method_and_tasks(method, tasks, robot)
         if not isinstance(robot, Robot):
             raise ControlError(f"robot: expected a uvms Robot, got {type(robot).__name__}")
         self.robot = robot

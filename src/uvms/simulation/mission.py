@@ -528,6 +528,8 @@ class Mission:
                     f"tasks[{i}]: expected a TaskSpec (uvms.simulation.mission.TaskSpec(task)), "
                     f"got {type(spec).__name__}"
                 )
+        for spec in self.tasks:
+            spec.task.check_robot(self.robot)  # the same check on every backend
         names = [spec.task.name for spec in self.tasks]
         dupes = sorted({n for n in names if names.count(n) > 1})
         if dupes:

@@ -192,6 +192,16 @@ class Task(ABC):
             raise InputError(f"{self.name}.{what}: contains NaN: {arr.tolist()}")
         return arr
 
+    def check_robot(self, robot: Robot) -> None:
+        """Raise :class:`InputError` if this task cannot be one of ``robot``'s (a joint task
+        with another number of joints); the default accepts any robot.
+
+        The shared check of every backend: a controller (the reference and the compiled one)
+        and a mission call it when they are built, so a wrong task gives the same error
+        everywhere, before any command.
+        """
+        return None  # any robot
+
     @property
     def is_inequality(self) -> bool:
         """Whether the task keeps ``sigma`` inside bounds rather than at a target."""

@@ -66,19 +66,19 @@ class JointConfiguration(Task):
         self.components = tuple(f"theta_{i + 1}" for i in range(self.dim))
         super().__init__(target, k1=k1, k2=k2, name=name)
 
-    def _check_robot(self, state: State) -> None:
-        if state.robot.n_joints != self.dim:
+    def check_robot(self, robot: Robot) -> None:
+        if robot.n_joints != self.dim:
             raise InputError(
-                f"{self.name}: the target has {self.dim} joints but robot "
-                f"{state.robot.name!r} has {state.robot.n_joints}"
+                f"{self.name}: the target has {self.dim} joints but robot {robot.name!r} has "
+                f"{robot.n_joints}"
             )
 
     def value(self, state: State) -> FloatArray:
-        self._check_robot(state)
+        self.check_robot(state.robot)
         return state.joints.copy()
 
     def jacobian(self, state: State) -> FloatArray:
-        self._check_robot(state)
+        self.check_robot(state.robot)
         n = state.robot.n_joints
         J = np.zeros((n, state.robot.dof))
         J[:, 6:] = np.eye(n)

@@ -102,19 +102,19 @@ class JointLimits(Task):
         limits = np.asarray(robot.joint_limits, dtype=np.float64)
         return cls(limits[:, 0] + margin, limits[:, 1] - margin, buffer, k2=k2, name=name)
 
-    def _check_robot(self, state: State) -> None:
-        if state.robot.n_joints != self.dim:
+    def check_robot(self, robot: Robot) -> None:
+        if robot.n_joints != self.dim:
             raise InputError(
-                f"{self.name}: {self.dim} joint limits but robot {state.robot.name!r} has "
-                f"{state.robot.n_joints} joints"
+                f"{self.name}: {self.dim} joint limits but robot {robot.name!r} has "
+                f"{robot.n_joints} joints"
             )
 
     def value(self, state: State) -> FloatArray:
-        self._check_robot(state)
+        self.check_robot(state.robot)
         return state.joints.copy()
 
     def jacobian(self, state: State) -> FloatArray:
-        self._check_robot(state)
+        self.check_robot(state.robot)
         J = np.zeros((self.dim, state.robot.dof))
         J[:, 6:] = np.eye(self.dim)
         return J

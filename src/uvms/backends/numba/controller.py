@@ -120,7 +120,7 @@ class NumbaController:
         rtol: float = DEFAULT_RTOL,
         saturate: bool = False,
     ) -> None:
-        check_method_and_tasks(method, tasks)
+        check_method_and_tasks(method, tasks, robot)
         self.robot = robot
         #: Whether :meth:`step` saturates zeta into the robot's velocity limits.
         self.saturate = bool(saturate)
