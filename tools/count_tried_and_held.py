@@ -47,6 +47,7 @@ TEST_PATHS = (
     "tests/simulation/test_result.py",
     "tests/model/test_loader.py",
     "tests/model/test_urdf_xml.py",
+    "tests/backends/test_numba_rotations.py",
 )
 
 #: The kinds, in table order, with what their cases try.
@@ -110,6 +111,16 @@ KINDS: dict[str, str] = {
         "`disturbances.stuck_joint` and a current observer without surge damping under the "
         "dynamic model; a partial `[simulation.velocity_controller]` with a typo, a short "
         "array, a word, a zero limit"
+    ),
+    "backend agreement": (
+        "a `joint_limits` or `joint_configuration` task of 1, 3, 5 or 9 joints for a 4-joint "
+        "robot, in a controller on the reference, the compiled backend and `auto`, and in a "
+        "mission: the same InputError everywhere, never a command"
+    ),
+    "angle bounds": (
+        "heading bounds at +180 and -180 deg started 1 deg outside, and bounds across 180 deg, "
+        "under paper, augmented, classical, icat and hqp on both backends; the compiled and "
+        "reference angle-in-bounds bit for bit over 20,000 random rows"
     ),
 }
 

@@ -6,9 +6,11 @@ import math
 
 import numba
 import numpy as np
+import pytest
 
+from uvms.backends.numba.rotations import angle_in_bounds
 from uvms.backends.numba.rotations import wrap_angle as wrap_compiled
-from uvms.model.rotations import wrap_angle
+from uvms.model.rotations import angles_in_bounds, wrap_angle
 
 
 @numba.njit
@@ -44,3 +46,33 @@ def test_compiled_wrap_angle_is_the_reference_bit_for_bit_in_and_out_of_range() 
     out = np.empty(3)
     _wrap_all(special, out)
     assert np.isnan(out).all()
+
+
+@numba.njit(cache=False)
+def _in_bounds_all(s, lo, hi, out):  # type: ignore[no-untyped-def]
+    for i in range(s.shape[0]):
+        out[i] = angle_in_bounds(s[i], lo[i], hi[i])
+
+
+@pytest.mark.tried("angle bounds")
+def test_compiled_angle_in_bounds_is_the_reference_bit_for_bit() -> None:
+    rng = np.random.default_rng(3)
+    n = 20_000
+    s = rng.uniform(-math.pi, math.pi, n)
+    s[:4] = [math.pi, -math.pi + 1e-16, 0.0, math.nextafter(math.pi, 0.0)]
+    lo = rng.uniform(-2 * math.pi, 2 * math.pi, n)
+    hi = lo + rng.uniform(0.0, 2 * math.pi, n)
+    lo[::7] = -np.inf
+    hi[::11] = np.inf
+    expected = angles_in_bounds(s, lo, hi, np.ones(n, dtype=bool))
+    out = np.empty(n)
+    _in_bounds_all(s, lo, hi, out)
+    np.testing.assert_array_equal(out, expected)
+    both = np.isfinite(lo) & np.isfinite(hi)
+    mid = 0.5 * (lo + hi)
+    assert np.all(expected[both] - mid[both] > -math.pi - 1e-12)
+    assert np.all(expected[both] - mid[both] <= math.pi + 1e-12)
+    turns = (expected - s) / (2 * math.pi)
+    np.testing.assert_allclose(turns, np.round(turns), atol=1e-12)
+    np.testing.assert_array_equal(expected[~both], s[~both])
+    assert np.array_equal(angles_in_bounds(s, lo, hi, np.zeros(n, dtype=bool)), s)

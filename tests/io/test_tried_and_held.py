@@ -28,5 +28,7 @@ def test_every_kind_has_cases(run_tool: Callable[..., Any]) -> None:
         "special files",
         "URDF files",
         "key errors",
+        "backend agreement",
+        "angle bounds",
     }
     assert all(n > 0 for n in counts.values()), counts

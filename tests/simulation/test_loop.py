@@ -118,3 +118,76 @@ def test_pitch_at_minus_90_deg_ends_both_backends_runs_with_the_same_result() ->
     for r in results:
         assert r.summary["failure_reason"].startswith("representation singularity at t = ")
     _same_result(*results)
+
+
+# -- angle bounds that touch +-180 deg ------------------------------------------------------------
+
+
+def _heading_bounds_mission(start_yaw_deg: float, lower: float, upper: float) -> uvms.Mission:
+    import tomllib
+    from importlib import resources
+
+    from uvms.simulation.mission import mission_from_dict
+
+    ref = resources.files("uvms") / "data" / "missions" / "paper-grasp.toml"
+    data = tomllib.loads(ref.read_text())
+    data["duration_s"] = 10.0
+    data["initial"]["rpy_deg"] = [0.0, 0.0, start_yaw_deg]
+    data["tasks"] = [
+        {
+            "type": "heading",
+            "name": "yaw_bounds",
+            "lower_deg": lower,
+            "upper_deg": upper,
+            "buffer_deg": 3.0,
+            "k2": 1.0,
+        },
+        {"type": "roll_pitch", "target_deg": [0.0, 0.0]},
+        {"type": "grasper_position", "target": "object", "k2": 0.5},
+    ]
+    return mission_from_dict(data, path="bounds.toml")
+
+
+ANGLE_RUNS = [
+    ("paper", "numba"),
+    ("paper", "numpy"),
+    ("augmented", "numba"),
+    ("classical", "numpy"),
+    ("icat", "numba"),
+    ("icat", "numpy"),
+    ("hqp", "numpy"),
+]
+
+
+@pytest.mark.tried("angle bounds")
+@pytest.mark.parametrize(("method", "backend"), ANGLE_RUNS)
+@pytest.mark.parametrize(
+    ("start", "lower", "upper", "first"),
+    [(-179.0, 170.0, 180.0, -1.0), (179.0, -180.0, -170.0, -1.0), (-175.0, 160.0, 200.0, 15.0)],
+    ids=["past-upper-180", "past-lower-minus-180", "bounds-across-180"],
+)
+def test_heading_bounds_at_180_deg_are_met_the_short_way_with_a_true_margin(
+    method: str, backend: str, start: float, lower: float, upper: float, first: float
+) -> None:
+    # Issue 26: starting at yaw -179 deg (181 deg, 1 deg past an upper bound of 180) the margin
+    # was -349 deg, and "hqp" turned the vehicle 347 deg the long way round and ended outside.
+    mission = _heading_bounds_mission(start, lower, upper)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = simulate(mission, method=method, backend=backend)
+    assert result.summary["backend"] == backend
+    margin = np.degrees(result.log["margin_yaw_bounds_yaw"])
+    assert margin[0] == pytest.approx(first, abs=1e-9)
+    travel = np.degrees(np.unwrap(result.log["yaw"]))
+    assert abs(travel[-1] - travel[0]) < 60.0, (travel[0], travel[-1])  # not the long way
+    assert margin[-1] >= -1e-3 and margin.min() >= min(first, 0.0) - 1e-3
+    assert result.summary["min_margin"]["yaw_bounds"] == pytest.approx(np.radians(margin.min()))
+
+
+@pytest.mark.tried("angle bounds")
+def test_heading_bounds_away_from_180_log_the_plain_margin_bit_for_bit() -> None:
+    mission = _heading_bounds_mission(20.0, 10.0, 60.0)
+    result = simulate(mission, backend="numpy")
+    yaw = result.log["yaw"]
+    expected = np.minimum(yaw - np.radians(10.0), np.radians(60.0) - yaw)
+    np.testing.assert_array_equal(result.log["margin_yaw_bounds_yaw"], expected)

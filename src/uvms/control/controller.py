@@ -250,7 +250,7 @@ class Controller:
                 a = np.full(task.dim, alpha[i])
             else:
                 lo, hi, b = bounds
-                sigma = task.value(state)
+                sigma = task.bounded_value(state)
                 J = task.jacobian(state)
                 v = task.k2 * task.difference(inequality_reference(sigma, lo, hi, b), sigma)
                 if self._graded or self.method == "hqp":
@@ -288,7 +288,7 @@ class Controller:
                 self.last_activations[i] = np.full(task.dim, alpha[i])
             else:
                 lo, hi, b = bounds
-                sigma = task.value(state)
+                sigma = task.bounded_value(state)
                 J = task.jacobian(state)
                 levels.append(
                     HqpLevel.inequality(

@@ -18,6 +18,7 @@ from uvms.errors import InputError, SingularityError
 __all__ = [
     "PITCH_SINGULARITY_TOL",
     "RIGID_TOL",
+    "angles_in_bounds",
     "as_rigid_transform",
     "euler_from_rotation",
     "euler_rate_matrix",
@@ -41,6 +42,44 @@ PITCH_SINGULARITY_TOL = 1e-3
 
 #: Tolerance of the checks ``R^T R = I`` and ``det R = +1`` of a rigid transform's rotation.
 RIGID_TOL = 1e-9
+
+
+def angles_in_bounds(
+    value: ArrayLike, lower: ArrayLike, upper: ArrayLike, angular: ArrayLike
+) -> FloatArray:
+    """An inequality's value with each angle taken in the turn of its bounds.
+
+    An angle row (``angular``) with two finite bounds is moved by whole turns,
+    ``sigma + 2 pi k``, to within pi of its bounds' midpoint ``m``: into ``(m - pi, m + pi]``.
+    A bound at +-180 deg is then approached from both sides (a yaw of -179 deg is 1 deg past an
+    upper bound of 180 deg, not 349 deg below a lower bound of 170), and bounds across 180 deg
+    (``[160, 200]`` deg) hold the angles between them. Every other row, and an angle already in
+    that interval, is returned unchanged, bit for bit. (A one-sided bound on an angle keeps the
+    angle's own interval (-pi, pi]: its open side ends at the wrap.)
+
+    Args:
+        value: (m,) the task's value (rad for the angle rows).
+        lower: (m,) lower bounds (``-inf`` for none).
+        upper: (m,) upper bounds (``+inf`` for none).
+        angular: (m,) which rows are angles (bool).
+
+    Returns:
+        (m,) a new array.
+    """
+    s = np.array(value, dtype=np.float64)
+    lo = np.asarray(lower, dtype=np.float64)
+    hi = np.asarray(upper, dtype=np.float64)
+    rows = np.asarray(angular, dtype=bool) & np.isfinite(lo) & np.isfinite(hi)
+    if not np.any(rows):
+        return s
+    turn = 2.0 * np.pi
+    d = s - 0.5 * (lo + hi)
+    k = np.where(
+        d > np.pi,
+        -np.ceil((d - np.pi) / turn),
+        np.where(d <= -np.pi, np.floor((-np.pi - d) / turn) + 1.0, 0.0),
+    )
+    return np.where(rows & (k != 0.0), s + k * turn, s)
 
 
 def wrap_angle(angle: ArrayLike) -> FloatArray:

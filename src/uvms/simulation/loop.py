@@ -301,7 +301,7 @@ class ReferenceRunner:
             err = lay.task_error(i)
             bounds = task.bounds
             if bounds is not None:
-                row[err] = margin(task.value(true_state), bounds[0], bounds[1])
+                row[err] = margin(task.bounded_value(true_state), bounds[0], bounds[1])
             elif self._active[i]:
                 row[err] = task.error(true_state, targets.get(i))
             else:

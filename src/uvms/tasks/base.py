@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike
 
 from uvms._validation import FloatArray, as_vector, check_name, frozen
 from uvms.errors import ControlError, InputError, UnsupportedError
-from uvms.model.rotations import wrap_angle
+from uvms.model.rotations import angles_in_bounds, wrap_angle
 from uvms.model.state import State
 from uvms.tasks.compiled import RowGroup
 from uvms.tasks.file_keys import DegKeys, TaskContext, TaskKeys, ValueKeys, expect_keys
@@ -191,6 +191,17 @@ class Task(ABC):
         if np.any(np.isnan(arr)):
             raise InputError(f"{self.name}.{what}: contains NaN: {arr.tolist()}")
         return arr
+
+    def bounded_value(self, state: State) -> FloatArray:
+        """The value of an inequality task, each angle row in the turn of its bounds
+        (:func:`uvms.model.rotations.angles_in_bounds`): what its margin, activation and
+        reference are computed from, on every backend. ``value(state)`` for an equality task.
+        """
+        sigma = self.value(state)
+        if self._bounds is None or not any(self.angular):
+            return sigma
+        lo, hi, _ = self._bounds
+        return angles_in_bounds(sigma, lo, hi, self.angular)
 
     def check_robot(self, robot: Robot) -> None:
         """Raise :class:`InputError` if this task cannot be one of ``robot``'s (a joint task

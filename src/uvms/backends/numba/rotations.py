@@ -11,6 +11,7 @@ from uvms.backends.numba._jit import jit
 from uvms.model.rotations import PITCH_SINGULARITY_TOL
 
 __all__ = [
+    "angle_in_bounds",
     "axis_rotation",
     "euler_from_rotation",
     "euler_rate_matrix",
@@ -35,6 +36,20 @@ def wrap_angle(a):  # type: ignore[no-untyped-def]
     if w <= -_PI:
         w += _TWO_PI
     return w
+
+
+@jit(inline="always")
+def angle_in_bounds(s, lower, upper):  # type: ignore[no-untyped-def]
+    """An angle row of an inequality in the turn of its bounds, exactly as
+    :func:`uvms.model.rotations.angles_in_bounds` (unchanged unless both bounds are finite)."""
+    if not (math.isfinite(lower) and math.isfinite(upper)):
+        return s
+    d = s - 0.5 * (lower + upper)
+    if d > _PI:
+        return s + (-math.ceil((d - _PI) / _TWO_PI)) * _TWO_PI
+    if d <= -_PI:
+        return s + (math.floor((-_PI - d) / _TWO_PI) + 1.0) * _TWO_PI
+    return s
 
 
 @jit

@@ -94,7 +94,7 @@ from uvms.backends.numba.layout import (
     WS,
 )
 from uvms.backends.numba.priority import priority_solve
-from uvms.backends.numba.rotations import wrap_angle
+from uvms.backends.numba.rotations import angle_in_bounds, wrap_angle
 from uvms.backends.numba.saturation import saturate_levels
 from uvms.backends.numba.tasks import build_kernel_dispatch, make_evaluate_groups, task_error
 from uvms.backends.numba.views import fview, fview2, fview3, iview
@@ -178,6 +178,14 @@ def evaluate(q, obj, fp, ip, w):  # type: ignore[no-untyped-def]
     sigma = _wseg(w, ip, W_SIGMA, mt)
     J = _wseg2(w, ip, W_J, mt, dof)
     ok = _evaluate_groups(fp, ip, qv, R, T, g, Rg, Jl, Ja, axw, orw, ov, sigma, J)
+    # an inequality's angle rows in the turn of their bounds (Task.bounded_value's twin): the
+    # solve, the hqp rows and the log's margins all read sigma from here
+    lower = fview(fp, ip[FS + F_LOWER], mt)
+    upper = fview(fp, ip[FS + F_UPPER], mt)
+    o_ang = ip[IS + I_ROW_ANG]
+    for r in range(mt):
+        if ip[o_ang + r] != 0:
+            sigma[r] = angle_in_bounds(sigma[r], lower[r], upper[r])
     return singular, ok
 
 
