@@ -43,6 +43,7 @@ TEST_PATHS = (
     "tests/simulation/test_loop.py",
     "tests/simulation/test_summary.py",
     "tests/viz/test_figures.py",
+    "tests/viz/test_html_hostile.py",
     "tests/test_config.py",
     "tests/simulation/test_result.py",
     "tests/model/test_loader.py",
@@ -121,6 +122,12 @@ KINDS: dict[str, str] = {
         "heading bounds at +180 and -180 deg started 1 deg outside, and bounds across 180 deg, "
         "under paper, augmented, classical, icat and hqp on both backends; the compiled and "
         "reference angle-in-bounds bit for bit over 20,000 random rows"
+    ),
+    "HTML replay": (
+        "markup (`<img src=x onerror=...>`, an attribute break-out) in a summary's strings, "
+        "list items, nested lists and keys, run labels, the robot name and the description, in "
+        "a replay and a comparison opened in Chromium; the script's innerHTML checked for bare "
+        "values; a 2,500,001-row log thinned to a 26 MB page that opens, the thinning said"
     ),
 }
 

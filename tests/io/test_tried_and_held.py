@@ -30,5 +30,6 @@ def test_every_kind_has_cases(run_tool: Callable[..., Any]) -> None:
         "key errors",
         "backend agreement",
         "angle bounds",
+        "HTML replay",
     }
     assert all(n > 0 for n in counts.values()), counts

@@ -31,9 +31,7 @@ Reference = tuple[ArrayLike, ArrayLike]
 Box = tuple[FloatArray, FloatArray]
 
 
-def check_method_and_tasks(
-    method: object, tasks: Sequence[object], robot: object = None
-) -> None:
+def check_method_and_tasks(method: object, tasks: Sequence[object], robot: object = None) -> None:
     """Raise :class:`ControlError` for an unknown method, a non-task or duplicate task names,
     and :class:`InputError` for a task that cannot be one of ``robot``'s
     (:meth:`Task.check_robot`; every backend calls this)."""

@@ -112,7 +112,8 @@ def save_html_replay(
     the forward kinematics, the grasper, the object and the paths in the NED world frame; a
     timeline (play, pause, speed, a slider; space and the arrow keys); and plots of each
     task's error and of the activations and the limits, linked to the timeline. The scene
-    draws at most ``max_frames`` log rows; the plots and their read-outs use every row.
+    draws at most ``max_frames`` log rows; the plots and their read-outs use every row (every
+    k-th of a run too long for a browser, said on the page: ``payload.MAX_PLOT_VALUES``).
 
     Args:
         result: A run of :func:`uvms.simulate`.

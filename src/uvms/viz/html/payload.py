@@ -9,8 +9,10 @@ reads. Two kinds of data, kept apart on purpose:
   :func:`uvms.viz.replay.frame_indices`). Stored as float32: positions to about 1e-7 of the
   scene size, far below a pixel.
 - **Plot series** (what the plots draw and what their cursor read-outs print): every logged
-  row, never thinned, stored as float64, bit for bit the values of the log (angles converted
-  to degrees, the only change).
+  row, stored as float64, bit for bit the values of the log (angles converted to degrees, the
+  only change). Only a run too long for a browser to open (more than :data:`MAX_PLOT_VALUES`
+  log values in all) is thinned: its plots keep every k-th row and the last, the smallest k
+  that fits, and the page says so (``thinning``; docs/replay.md).
 
 Arrays travel as little-endian base64 (:func:`encode_array`): exact, and about 11 characters
 per float64 where decimal text takes 12-20.
@@ -23,15 +25,18 @@ in degrees (plots), activations and limit use dimensionless.
 from __future__ import annotations
 
 import base64
+import dataclasses
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uvms.errors import InputError
+from uvms.errors import InputError, UvmsWarning
 from uvms.model.rotations import rotation_from_euler
+from uvms.simulation.result import Log
 from uvms.viz.figures import (
     GRASPER_COLOR,
     JOINT_COLORS,
@@ -63,6 +68,10 @@ __all__ = [
 FORMAT = "uvms-replay/1"
 #: Default cap on display frames per run (the plots always keep every logged row).
 DEFAULT_MAX_FRAMES = 1500
+#: Most log values (rows times columns, over every run) the plots of one page hold: about
+#: 64 MB of base64. A longer run's plots keep every k-th row. Chromium opened a 249 MB replay
+#: (1e6 rows of the paper's mission) and failed on 621 MB ("Unexpected end of JSON input").
+MAX_PLOT_VALUES = 6_000_000
 #: A task counts as switched on while its activation exceeds this value.
 SWITCH_THRESHOLD = 0.5
 #: Extra room around everything drawn, m, and the least span of each scene axis, m.
@@ -226,6 +235,45 @@ def _scene_bounds(points: NDArray[np.float64], extras: SceneExtras) -> tuple[lis
     if seabed is not None:  # keep the floor where it is; grow the view upward
         lower[2], upper[2] = min(lo[2], hi[2] - _MIN_SPAN_M), hi[2]
     return [float(v) for v in lower], [float(v) for v in upper]
+
+
+def _ordinal(k: int) -> str:
+    suffix = "th" if 11 <= k % 100 <= 13 else {1: "st", 2: "nd", 3: "rd"}.get(k % 10, "th")
+    return f"{k}{suffix}"
+
+
+def plot_thinning(results: Sequence[Result]) -> int:
+    """The k of "every k-th row" that keeps the plots within :data:`MAX_PLOT_VALUES` (1: all)."""
+    values = sum(len(r.log["t"]) * len(r.log.columns) for r in results)
+    return max(1, math.ceil(values / MAX_PLOT_VALUES))
+
+
+def _thinned(result: Result, every: int) -> Result:
+    """``result`` with its log cut to every ``every``-th row and the last (the plots' rows)."""
+    n = len(result.log["t"])
+    rows = np.arange(0, n, every)
+    if rows[-1] != n - 1:
+        rows = np.append(rows, n - 1)
+    return dataclasses.replace(result, log=Log(result.log.columns, result.log.data[rows]))
+
+
+def _plotted(results: Sequence[Result]) -> tuple[list[Result], dict[str, Any] | None]:
+    """The runs the plots draw (thinned when too long, with a warning) and the page's note."""
+    every = plot_thinning(results)
+    if every == 1:
+        return list(results), None
+    plotted = [_thinned(r, every) for r in results]
+    logged = [len(r.log["t"]) for r in results]
+    warnings.warn(
+        UvmsWarning(
+            f"replay: the plots show every {_ordinal(every)} of "
+            f"{', '.join(f'{n:,}' for n in logged)} logged rows (a page holds at most "
+            f"{MAX_PLOT_VALUES:,} log values; docs/replay.md); log.csv holds them all"
+        ),
+        stacklevel=4,
+    )
+    shown = [len(r.log["t"]) for r in plotted]
+    return plotted, {"every": every, "logged_rows": logged, "shown_rows": shown}
 
 
 def _json_safe(value: Any) -> Any:
@@ -473,6 +521,7 @@ def replay_payload(
         if result.mission.robot.n_joints != first.mission.robot.n_joints:
             raise InputError(f"results[{label!r}]: the robot has another number of joints")
     compare = len(runs) > 1
+    plotted, thinning = _plotted(runs)
     run_items = []
     points = []
     for r, (label, result) in enumerate(zip(labels, runs, strict=True)):
@@ -483,7 +532,7 @@ def replay_payload(
                 "label": label,
                 "method": result.mission.method,
                 "color": METHOD_COLORS[r % len(METHOD_COLORS)] if compare else VEHICLE_COLOR,
-                "t": encode_array(result.log["t"], "f64"),
+                "t": encode_array(plotted[r].log["t"], "f64"),
                 "frames": frames,
                 "summary": _json_safe(result.summary),
             }
@@ -504,6 +553,8 @@ def replay_payload(
         "robot": m.robot.name,
         "description": m.description,
         "dt_s": float(m.dt),
+        "steps": len(runs[longest].log["t"]) - 1,
+        "thinning": thinning,
         "compare": compare,
         "master_run": longest,
         "scene": {
@@ -535,9 +586,9 @@ def replay_payload(
         },
         "runs": run_items,
         "plots": [
-            *_error_panels(runs, labels),
-            _activation_panel(runs, labels),
-            _limits_panel(runs, labels),
+            *_error_panels(plotted, labels),
+            _activation_panel(plotted, labels),
+            _limits_panel(plotted, labels),
         ],
         "events": _events(runs, labels),
     }

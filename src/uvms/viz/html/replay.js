@@ -89,8 +89,16 @@
   document.getElementById("title").textContent = DATA.title;
   document.getElementById("subtitle").textContent =
     (DATA.description ? DATA.description + " — " : "") +
-    "step " + DATA.dt_s + " s, " + (master.t.length - 1) + " steps, " +
-    "world frame NED (x north, y east, z down), m.";
+    "step " + DATA.dt_s + " s, " + (DATA.steps !== undefined ? DATA.steps : master.t.length - 1) +
+    " steps, world frame NED (x north, y east, z down), m.";
+  if (DATA.thinning) {
+    // The plots of a very long run keep every k-th logged row (payload.MAX_PLOT_VALUES).
+    const th = DATA.thinning;
+    document.querySelector("#plot-tools span").textContent =
+      "click or drag a plot to move the time; the plots and read-outs show every " +
+      ordinal(th.every) + " of " + th.logged_rows.map(function (n) { return n.toLocaleString("en-US"); }).join(", ") +
+      " logged rows (the page's size bound, docs/replay.md); log.csv holds them all";
+  }
 
   // -- the 3-D scene --------------------------------------------------------------------------
   const sceneBox = document.getElementById("scene-box");
@@ -552,16 +560,16 @@
     const items = [];
     if (DATA.compare) {
       runs.forEach(function (run, i) {
-        items.push('<div class="run" data-run="' + i + '"><span class="sw" style="background:' + run.color + '"></span>' +
+        items.push('<div class="run" data-run="' + i + '"><span class="sw" style="background:' + escapeHtml(run.color) + '"></span>' +
           escapeHtml(run.label) + "</div>");
       });
       items.push('<div class="hint">click a method to draw it solid, the others ghosted</div>');
     } else {
-      items.push('<div><span class="sw" style="background:' + runs[0].color + '"></span>vehicle (box, body axes x_b y_b z_b) and its path</div>');
+      items.push('<div><span class="sw" style="background:' + escapeHtml(runs[0].color) + '"></span>vehicle (box, body axes x_b y_b z_b) and its path</div>');
       items.push('<div><span class="sw" style="background:#3a3a3a"></span>arm (links between frame origins)</div>');
     }
-    items.push('<div><span class="sw" style="background:' + SC.colors.grasper + '"></span>grasper (frame) and its path</div>');
-    items.push('<div><span class="sw" style="background:' + SC.colors.object + '"></span>object</div>');
+    items.push('<div><span class="sw" style="background:' + escapeHtml(SC.colors.grasper) + '"></span>grasper (frame) and its path</div>');
+    items.push('<div><span class="sw" style="background:' + escapeHtml(SC.colors.object) + '"></span>object</div>');
     items.push('<div class="hint">grid: the horizontal plane z = ' + upper.z.toFixed(2) + " m (NED, down), the floor of the view</div>");
     if (EX.seabed_z_m !== null) items.push('<div><span class="sw" style="background:#c8b48a"></span>seabed</div>');
     if (EX.obstacles.length) items.push('<div><span class="sw" style="background:#8e6fb5"></span>obstacles</div>');
@@ -614,6 +622,10 @@
     if (a >= 1e4 || a < 1e-3) return v.toExponential(3);
     return v.toPrecision(4);
   }
+  function ordinal(k) {
+    const t = k % 100;
+    return k + (t >= 11 && t <= 13 ? "th" : { 1: "st", 2: "nd", 3: "rd" }[k % 10] || "th");
+  }
   function escapeHtml(s) {
     return String(s).replace(/[&<>"']/g, function (c) {
       return { "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" }[c];
@@ -638,8 +650,9 @@
     plotBox.appendChild(wrap);
     const plot = { spec: spec, wrap: wrap, canvas: cv, readout: readout, back: document.createElement("canvas"), w: 0, h: 0 };
     readout.innerHTML = spec.series.map(function (s, i) {
-      return '<span class="item" data-series="' + i + '"><span class="sw" style="background:' + s.color +
-        (s.dash.length ? ";background:repeating-linear-gradient(90deg," + s.color + " 0 5px,transparent 5px 8px)" : "") +
+      const color = escapeHtml(s.color);
+      return '<span class="item" data-series="' + i + '"><span class="sw" style="background:' + color +
+        (s.dash.length ? ";background:repeating-linear-gradient(90deg," + color + " 0 5px,transparent 5px 8px)" : "") +
         '"></span><span class="name">' + escapeHtml(s.label) + '</span>: <span class="val"></span></span>';
     }).join("");
     plot.valueNodes = Array.prototype.slice.call(readout.querySelectorAll(".val"));
@@ -961,11 +974,17 @@
         if (keys.indexOf(k) < 0 && (v === null || typeof v !== "object" || Array.isArray(v))) keys.push(k);
       });
     });
+    // Every value is text: numbers formatted, everything else (list items too) escaped.
     function cell(v) {
       if (v === null || v === undefined) return "–";
       if (typeof v === "number") return fmtValue(v);
-      if (Array.isArray(v)) return "[" + v.map(function (x) { return typeof x === "number" ? fmtValue(x) : String(x); }).join(", ") + "]";
+      if (Array.isArray(v)) return "[" + v.map(item).join(", ") + "]";
       return escapeHtml(String(v));
+    }
+    function item(x) {
+      if (typeof x === "number") return fmtValue(x);
+      if (x === null) return "null";
+      return escapeHtml(typeof x === "object" ? JSON.stringify(x) : String(x));
     }
     let html = "<table><thead><tr><th>summary</th>" + runs.map(function (r) {
       return "<th>" + escapeHtml(r.label) + "</th>";
