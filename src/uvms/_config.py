@@ -36,6 +36,9 @@ MAX_JOINT_DEG = 3600.0
 #: position, rad for the angles): 100 times the bound at which a run counts as diverged
 #: (``uvms.simulation.loop.DIVERGENCE_BOUND``), so that sensor noise on q stays inside it.
 MAX_CONFIGURATION = 1e9
+#: Shortest and longest control step (and RK4 step of the dynamic model), s.
+MIN_DT_S = 1e-6
+MAX_DT_S = 10.0
 #: Largest task gain k1 (dimensionless) or k2 (1/s).
 MAX_GAIN = 1e6
 #: Largest angular velocity limit (vehicle and joints), deg/s.

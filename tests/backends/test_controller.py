@@ -442,3 +442,18 @@ def _fields(mission: Mission) -> dict:
     from dataclasses import fields
 
     return {f.name: getattr(mission, f.name) for f in fields(mission) if f.init}
+
+
+@pytest.mark.tried("numeric extremes")
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_an_open_sided_inequality_with_k2_zero_gives_a_finite_hqp_command(backend: str) -> None:
+    # Found trying the new surface: k2 = 0 times the open side (-inf) was NaN, and the hqp
+    # level refused it ("HqpLevel.upper: contains NaN") in the middle of a run.
+    robot = uvms.load_robot("robcutt2")
+    depth = Depth(np.array([0.0]), k2=0.0, lower=[0.5], buffer=[0.2])
+    tasks: list[Task] = [depth, GrasperPosition(np.array([1.0, 0.5, 0.5]))]
+    q = np.zeros(robot.dof)
+    zeta = Controller(robot, tasks, "hqp", backend=backend).solve(q)
+    assert np.all(np.isfinite(zeta))
+    reference = Controller(robot, tasks, "hqp", backend="numpy").solve(q)
+    np.testing.assert_allclose(zeta, reference, rtol=0, atol=1e-9)

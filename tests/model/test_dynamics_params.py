@@ -253,3 +253,68 @@ def test_the_schema_is_unchanged_by_building() -> None:
     before = copy.deepcopy(data)
     _build(data)
     assert data == before
+
+
+# -- numeric extremes of every [dynamics] key --------------------------------------------------
+
+EXTREMES = (1e308, -1e308, 1e20, -1e20, 1e-300, 0.0, 10**30)
+
+
+def _bluerov_robot_data() -> dict[str, Any]:
+    from importlib import resources
+
+    ref = resources.files("uvms") / "data" / "robots" / "bluerov2-heavy-alpha5.toml"
+    return tomllib.loads(ref.read_text())
+
+
+def _numeric_paths(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    out: list[tuple[Any, ...]] = []
+    if isinstance(node, dict):
+        for k, v in node.items():
+            out += _numeric_paths(v, (*prefix, k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node[:2]):  # the first two entries of each array and table list
+            out += _numeric_paths(v, (*prefix, i))
+    elif isinstance(node, int | float) and not isinstance(node, bool):
+        out.append(prefix)
+    return out
+
+
+DYNAMICS_KEYS = _numeric_paths(_bluerov_robot_data()["dynamics"])
+
+
+def _dotted(path: tuple[Any, ...]) -> str:
+    return "dynamics" + "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in path)
+
+
+@pytest.mark.tried("numeric extremes")
+@pytest.mark.parametrize("value", EXTREMES, ids=str)
+@pytest.mark.parametrize("path", DYNAMICS_KEYS, ids=_dotted)
+def test_a_dynamics_key_at_an_extreme_is_refused_naming_it_or_runs_without_warnings(
+    path: tuple[Any, ...], value: float
+) -> None:
+    import dataclasses
+    import warnings
+
+    import uvms
+    from uvms.model.loader import robot_from_dict
+
+    data = _bluerov_robot_data()
+    node = data["dynamics"]
+    for p in path[:-1]:
+        node = node[p]
+    node[path[-1]] = value
+    try:
+        robot = robot_from_dict(data, path="r.toml")
+    except ConfigError as exc:
+        key = exc.key or ""
+        assert key and _dotted(path).startswith(key.split("[")[0]), (key, str(exc))
+        return
+    base = uvms.load_mission("bluerov-grasp")
+    mission = dataclasses.replace(
+        base, robot=robot, duration=0.2, model="dynamic", velocity_gains=None, integration_step=None
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = uvms.simulate(mission, backend="numpy")
+    assert np.all(np.isfinite(result.log.data)) or result.summary["aborted_at_s"] is not None

@@ -26,6 +26,7 @@ from uvms.simulation.campaign import (
     ClusterError,
     campaign_from_dict,
     run_campaign,
+    run_seed,
     sample_variant,
 )
 from uvms.simulation.mission import Mission, mission_from_dict
@@ -583,3 +584,65 @@ def test_a_worker_address_is_not_taken_for_the_scheduler(small_mission: Path) ->
         worker = next(iter(cluster_.scheduler_info["workers"]))
         with pytest.raises(ClusterError, match="answered as 'Worker'"):
             run_campaign(small_mission, runs=1, scheduler=worker, progress=False)
+
+
+# -- numeric extremes of the [campaign] table --------------------------------------------------
+
+CAMPAIGN_TABLE: dict[str, Any] = {
+    "initial_position_m": [[-0.5, 0.5], [-0.5, 0.5], [-0.2, 0.2]],
+    "initial_rpy_deg": [[-2.0, 2.0], [-2.0, 2.0], [-10.0, 10.0]],
+    "object_position_m": [[-0.3, 0.3], [-0.3, 0.3], [-0.1, 0.1]],
+    "gain_scale": [0.8, 1.2],
+    "gains": {"grasper_position": [0.7, 1.5]},
+    "current_m_s": [[-0.01, 0.01], [-0.01, 0.01], [0.0, 0.0]],
+    "success_settle_time_s": 16.0,
+}
+
+
+def _campaign_paths(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    if isinstance(node, dict):
+        return [p for k, v in node.items() for p in _campaign_paths(v, (*prefix, k))]
+    if isinstance(node, list):
+        return [p for i, v in enumerate(node) for p in _campaign_paths(v, (*prefix, i))]
+    return [prefix]
+
+
+CAMPAIGN_CASES = [
+    (p, v) for p in _campaign_paths(CAMPAIGN_TABLE) for v in (1e308, -1e308, 1e20, -1e20, 200.0)
+]
+
+
+@numbers
+@pytest.mark.parametrize(
+    ("path", "value"),
+    CAMPAIGN_CASES,
+    ids=[".".join(map(str, p)) + f"={v:g}" for p, v in CAMPAIGN_CASES],
+)
+def test_a_campaign_range_at_an_extreme_is_refused_at_load_or_every_run_is_valid(
+    path: tuple[Any, ...], value: float
+) -> None:
+    # Found trying the new surface: [-1e308, 1e308] raised numpy's OverflowError when sampled;
+    # ranges that took the start or a gain out of its bounds failed every run after the
+    # campaign had begun; a settle time of 1e308 crashed the histogram.
+    table = copy.deepcopy(CAMPAIGN_TABLE)
+    node: Any = table
+    for part in path[:-1]:
+        node = node[part]
+    node[path[-1]] = value
+    data = _data(table)
+    try:
+        spec = campaign_from_dict(data, "x.toml")
+    except ConfigError as exc:
+        assert exc.path == "x.toml" and (exc.key or "").startswith(f"campaign.{path[0]}"), exc
+        return
+    for index in range(8):
+        variant, _ = sample_variant(data, spec, run_seed(0, index))
+        mission_from_dict(variant, "x.toml")  # every variant is a valid mission
+
+
+@numbers
+def test_a_campaign_with_a_huge_settle_time_writes_its_histogram(tmp_path: Path) -> None:
+    path = write_small_mission(tmp_path, "\n[campaign]\nsuccess_settle_time_s = 1e9\n")
+    result = run_campaign(path, runs=2, seed=0, workers=1, progress=False)
+    result.save(tmp_path / "out")
+    assert (tmp_path / "out" / "histogram.png").stat().st_size > 0

@@ -896,3 +896,73 @@ def test_both_forms_of_seabed_still_load() -> None:
     assert flat.seabed is not None and plane.seabed is not None
     np.testing.assert_array_equal(flat.seabed.point_m, plane.seabed.point_m)
     np.testing.assert_array_equal(flat.seabed.normal, plane.seabed.normal)
+
+
+# -- numeric extremes of the newer surface: every task type, seabed, obstacles, the dynamics ----
+
+
+def _surface_mission() -> dict[str, Any]:
+    """A dynamic mission holding every task type's example keys (equality and inequality),
+    integral action, a transition and a release, a seabed, an obstacle, a current observer
+    and a full velocity controller: 5 steps."""
+    from uvms.tasks import TASK_TYPES
+
+    robot = uvms.load_robot("bluerov2-heavy-alpha5")
+    tasks = [{"type": name, **cls.file_example(robot)} for name, cls in TASK_TYPES.items()]
+    tasks[1].update(ki=0.5, integral_limit=0.02)
+    tasks[2]["activation"] = {
+        "when": "after",
+        "after_s": 0.01,
+        "transition_s": 0.02,
+        "release_after_s": 0.03,
+    }
+    return {
+        "name": "surface",
+        "robot": "bluerov2-heavy-alpha5",
+        "dt_s": 0.01,
+        "duration_s": 0.05,
+        "initial": {"joints_deg": [177.617, 40.107, 22.918, 120.321]},
+        "object": {"position_m": [3.0, 2.0, 1.0]},
+        "control": {"method": "icat", "current_observer": {"time_constant_s": 2.0}},
+        "tasks": tasks,
+        "seabed": {"depth_m": 5.0},
+        "obstacles": [{"centre_m": [1.5, 1.0, 0.5], "radius_m": 0.3}],
+        "simulation": {
+            "model": "dynamic",
+            "integration_step_s": 0.002,
+            "velocity_controller": {
+                "kp_1_s": [8.0] * 6,
+                "ki_1_s2": [16.0] * 6,
+                "integrator_limit": [1.0] * 6,
+            },
+        },
+    }
+
+
+SURFACE = _surface_mission()
+SURFACE_CASES = [(p, v) for p in _numeric_paths(SURFACE) for v in (1e308, -1e308, 0.0, 10**400)]
+
+
+@numbers
+@pytest.mark.parametrize("method", ["icat", "hqp"])
+@pytest.mark.parametrize(
+    ("path", "value"), SURFACE_CASES, ids=[f"{_dotted(p)}={_label(v)}" for p, v in SURFACE_CASES]
+)
+def test_an_extreme_number_of_the_newer_keys_is_a_key_error_or_a_clean_run(path, value, method):
+    data = copy.deepcopy(SURFACE)
+    data["control"]["method"] = method
+    node = data
+    for part in path[:-1]:
+        node = node[part]
+    node[path[-1]] = value
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UvmsWarning)
+        warnings.simplefilter("error")  # no overflow or invalid-value warning either
+        try:
+            mission = mission_from_dict(data, path="x.toml")
+        except ConfigError as exc:
+            assert exc.key is not None and "\n" not in str(exc)
+            assert str(exc).startswith("x.toml: key ")
+            return
+        result = uvms.simulate(mission, backend="numpy")
+    assert result.summary["steps"] == mission.steps or result.summary["aborted_at_s"] is not None

@@ -288,11 +288,10 @@ class Controller:
                 lo, hi, b = bounds
                 sigma = task.bounded_value(state)
                 J = task.jacobian(state)
-                levels.append(
-                    HqpLevel.inequality(
-                        J, lower=task.k2 * (lo - sigma), upper=task.k2 * (hi - sigma)
-                    )
-                )
+                # an open side stays open (k2 = 0 times inf would be NaN)
+                lower = np.where(np.isinf(lo), lo, task.k2 * (lo - sigma))
+                upper = np.where(np.isinf(hi), hi, task.k2 * (hi - sigma))
+                levels.append(HqpLevel.inequality(J, lower=lower, upper=upper))
                 self.last_activations[i] = alpha[i] * inequality_activation(sigma, lo, hi, b)
         return levels
 

@@ -26,7 +26,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 from pydantic import Field, StrictInt, ValidationInfo, field_validator, model_validator
 
-from uvms._config import Num, StrictModel
+from uvms._config import (
+    MAX_DT_S,
+    MAX_RATE_DEG_S,
+    MIN_DT_S,
+    Coord,
+    Num,
+    StrictModel,
+)
 from uvms._validation import FloatArray, as_matrix, as_vector, frozen
 from uvms.errors import ConfigError, InputError
 
@@ -360,10 +367,38 @@ class DynamicsParams:
 
 # -- the [dynamics] section of a robot file ---------------------------------------------------
 
-Vec3 = tuple[Num, Num, Num]
-Vec6 = tuple[Num, Num, Num, Num, Num, Num]
+# Every number is bounded to what the simulation can honour (as the mission keys are,
+# uvms._config): finite, and small enough that the products of a step (mass times gravity
+# times a lever arm, damping times a velocity squared) stay far from overflow.
+
+#: Largest mass (kg), volume (m^3) and inertia (kg m^2) of the vehicle or an arm part.
+MAX_MASS_KG = 1e9
+MAX_VOLUME_M3 = 1e6
+MAX_INERTIA_KG_M2 = 1e12
+#: Largest hydrodynamic coefficient (added mass, linear and quadratic damping magnitudes).
+MAX_COEFFICIENT = 1e12
+#: Largest thrust (N) and servo torque (N m).
+MAX_FORCE_N = 1e9
+#: Largest gravity (m/s^2) and water density (kg/m^3).
+MAX_GRAVITY_M_S2 = 100.0
+MAX_DENSITY_KG_M3 = 1e5
+#: Longest servo time constant, s.
+MAX_TIME_CONSTANT_S = 1e6
+
+Vec3 = tuple[Coord, Coord, Coord]
 PositiveNum = Annotated[Num, Field(gt=0)]
 NonNegativeNum = Annotated[Num, Field(ge=0)]
+Mass = Annotated[Num, Field(ge=0, le=MAX_MASS_KG)]
+PositiveMass = Annotated[Num, Field(gt=0, le=MAX_MASS_KG)]
+Volume = Annotated[Num, Field(ge=0, le=MAX_VOLUME_M3)]
+PositiveVolume = Annotated[Num, Field(gt=0, le=MAX_VOLUME_M3)]
+Inertia = Annotated[Num, Field(gt=0, le=MAX_INERTIA_KG_M2)]
+Coefficient = Annotated[Num, Field(le=MAX_COEFFICIENT)]  # >= 0: _magnitudes says why
+Coefficients6 = tuple[Coefficient, Coefficient, Coefficient, Coefficient, Coefficient, Coefficient]
+Force = Annotated[Num, Field(gt=0, le=MAX_FORCE_N)]
+Direction = Annotated[Num, Field(ge=-2.0, le=2.0)]  # a unit vector's entries (checked after)
+Command = Annotated[Num, Field(ge=-1.0, le=1.0)]
+Thrust = Annotated[Num, Field(ge=-MAX_FORCE_N, le=MAX_FORCE_N)]
 
 
 def _magnitudes(name: str, values: tuple[float, ...]) -> tuple[float, ...]:
@@ -379,16 +414,18 @@ def _magnitudes(name: str, values: tuple[float, ...]) -> tuple[float, ...]:
 class VehicleSchema(StrictModel):
     """``[dynamics.vehicle]``: the vehicle's rigid body, added mass, damping, restoring."""
 
-    mass_kg: PositiveNum
-    volume_m3: PositiveNum
-    inertia_kg_m2: tuple[PositiveNum, PositiveNum, PositiveNum] = Field(
+    mass_kg: PositiveMass
+    volume_m3: PositiveVolume
+    inertia_kg_m2: tuple[Inertia, Inertia, Inertia] = Field(
         description="diagonal of the inertia about the centre of gravity, body axes"
     )
     centre_of_gravity_m: Vec3 = (0.0, 0.0, 0.0)
     centre_of_buoyancy_m: Vec3
-    added_mass: Vec6 = Field(description="magnitudes: kg (surge, sway, heave), kg m^2 (p, q, r)")
-    linear_damping: Vec6 = Field(description="magnitudes: N s/m, N m s/rad")
-    quadratic_damping: Vec6 = Field(description="magnitudes: N s^2/m^2, N m s^2/rad^2")
+    added_mass: Coefficients6 = Field(
+        description="magnitudes: kg (surge, sway, heave), kg m^2 (p, q, r)"
+    )
+    linear_damping: Coefficients6 = Field(description="magnitudes: N s/m, N m s/rad")
+    quadratic_damping: Coefficients6 = Field(description="magnitudes: N s^2/m^2, N m s^2/rad^2")
 
     @field_validator("added_mass", "linear_damping", "quadratic_damping")
     @classmethod
@@ -401,11 +438,13 @@ class ThrusterSchema(StrictModel):
 
     name: str | None = None
     position_m: Vec3
-    direction: Vec3 = Field(description="unit vector of positive (forward) thrust, body frame")
-    max_forward_n: PositiveNum | None = None
-    max_reverse_n: PositiveNum | None = None
-    curve_command: list[Num] | None = None
-    curve_thrust_n: list[Num] | None = None
+    direction: tuple[Direction, Direction, Direction] = Field(
+        description="unit vector of positive (forward) thrust, body frame"
+    )
+    max_forward_n: Force | None = None
+    max_reverse_n: Force | None = None
+    curve_command: list[Command] | None = Field(default=None, max_length=10_000)
+    curve_thrust_n: list[Thrust] | None = Field(default=None, max_length=10_000)
 
     @model_validator(mode="after")
     def _limits_or_curve(self) -> ThrusterSchema:
@@ -440,18 +479,18 @@ class ArmLinkSchema(StrictModel):
 
     name: str | None = None
     frame: StrictInt = Field(ge=0, description="index i of the chain frame F_i")
-    mass_kg: NonNegativeNum
-    volume_m3: NonNegativeNum
+    mass_kg: Mass
+    volume_m3: Volume
     centre_m: Vec3 = Field(description="centre of mass and of volume, in F_i")
 
 
 class ServosSchema(StrictModel):
     """``[dynamics.servos]``: one value per joint in each array."""
 
-    time_constant_s: list[PositiveNum]
-    rate_limit_rad_s: list[PositiveNum]
-    torque_limit_n_m: list[PositiveNum]
-    effective_inertia_kg_m2: list[PositiveNum]
+    time_constant_s: list[Annotated[Num, Field(ge=MIN_DT_S, le=MAX_TIME_CONSTANT_S)]]
+    rate_limit_rad_s: list[Annotated[Num, Field(gt=0, le=math.radians(MAX_RATE_DEG_S))]]
+    torque_limit_n_m: list[Force]
+    effective_inertia_kg_m2: list[Inertia]
 
     @model_validator(mode="after")
     def _same_lengths(self) -> ServosSchema:
@@ -468,9 +507,9 @@ class ServosSchema(StrictModel):
 class DynamicsSchema(StrictModel):
     """The ``[dynamics]`` section of a robot file (docs/dynamics.md)."""
 
-    gravity_m_s2: PositiveNum
-    water_density_kg_m3: PositiveNum
-    integration_step_s: PositiveNum = 0.001
+    gravity_m_s2: Annotated[Num, Field(gt=0, le=MAX_GRAVITY_M_S2)]
+    water_density_kg_m3: Annotated[Num, Field(gt=0, le=MAX_DENSITY_KG_M3)]
+    integration_step_s: Annotated[Num, Field(ge=MIN_DT_S, le=MAX_DT_S)] = 0.001
     vehicle: VehicleSchema
     thrusters: list[ThrusterSchema] = Field(min_length=1)
     arm_links: list[ArmLinkSchema] = Field(default_factory=list)

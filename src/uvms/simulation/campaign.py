@@ -41,7 +41,15 @@ import numpy as np
 from pydantic import AfterValidator, Field
 
 from uvms import _interrupts
-from uvms._config import StrictModel, read_named_toml, validate
+from uvms._config import (
+    MAX_ANGLE_DEG,
+    MAX_GAIN,
+    MAX_POSITION_M,
+    MAX_SPEED_M_S,
+    StrictModel,
+    read_named_toml,
+    validate,
+)
 from uvms.control.priority import METHODS
 from uvms.errors import (
     ClusterError,
@@ -121,19 +129,36 @@ def _check_factor(value: tuple[float, float]) -> tuple[float, float]:
 
 
 _Number = Annotated[float, Field(strict=True)]
-_Interval = Annotated[tuple[_Number, _Number], AfterValidator(_check_interval)]
-_Interval3 = tuple[_Interval, _Interval, _Interval]
-_Factor = Annotated[_Interval, AfterValidator(_check_factor)]
+
+
+# Ranges bounded like the keys they perturb (the mission's bounds, uvms._config); that the
+# perturbed values stay within them too is checked against the nominal mission (_check_reach).
+_Offset = Annotated[_Number, Field(ge=-MAX_POSITION_M, le=MAX_POSITION_M)]
+_AngleOffset = Annotated[_Number, Field(ge=-2.0 * MAX_ANGLE_DEG, le=2.0 * MAX_ANGLE_DEG)]
+_Current = Annotated[_Number, Field(ge=-MAX_SPEED_M_S, le=MAX_SPEED_M_S)]
+_Gain = Annotated[_Number, Field(ge=-MAX_GAIN, le=MAX_GAIN)]
+_Interval3 = tuple[
+    Annotated[tuple[_Offset, _Offset], AfterValidator(_check_interval)],
+    Annotated[tuple[_Offset, _Offset], AfterValidator(_check_interval)],
+    Annotated[tuple[_Offset, _Offset], AfterValidator(_check_interval)],
+]
+_AngleInterval = Annotated[tuple[_AngleOffset, _AngleOffset], AfterValidator(_check_interval)]
+_CurrentInterval = Annotated[tuple[_Current, _Current], AfterValidator(_check_interval)]
+_Factor = Annotated[
+    tuple[_Gain, _Gain],
+    AfterValidator(_check_interval),
+    AfterValidator(_check_factor),
+]
 
 
 class _CampaignSchema(StrictModel):
     initial_position_m: _Interval3 | None = None
-    initial_rpy_deg: _Interval3 | None = None
+    initial_rpy_deg: tuple[_AngleInterval, _AngleInterval, _AngleInterval] | None = None
     object_position_m: _Interval3 | None = None
     gain_scale: _Factor | None = None
     gains: dict[str, _Factor] = Field(default_factory=dict)
-    current_m_s: _Interval3 | None = None
-    success_settle_time_s: Annotated[_Number, Field(gt=0)] | None = None
+    current_m_s: tuple[_CurrentInterval, _CurrentInterval, _CurrentInterval] | None = None
+    success_settle_time_s: Annotated[_Number, Field(gt=0, le=1e9)] | None = None
 
 
 class _CampaignFile(StrictModel):
@@ -196,6 +221,71 @@ def _task_names(data: dict[str, Any]) -> list[str]:
     return names
 
 
+def _nominal3(table: Any, key: str) -> list[float]:
+    """A nominal 3-vector of the mission (zeros by default; zeros where it is malformed: the
+    mission's own check names that)."""
+    value = table.get(key, [0.0, 0.0, 0.0]) if isinstance(table, dict) else None
+    if not isinstance(value, list) or len(value) != 3:
+        return [0.0, 0.0, 0.0]
+    if not all(isinstance(v, int | float) and math.isfinite(v) for v in value):
+        return [0.0, 0.0, 0.0]
+    return [float(v) for v in value]
+
+
+def _check_reach(schema: _CampaignSchema, data: dict[str, Any], path: str | None) -> None:
+    """Every variant within the mission's bounds: the nominal values plus the ranges' ends.
+
+    Raises:
+        ConfigError: Naming the ``campaign`` key whose range takes a variant out of bounds (a
+            start or object beyond +-1e7 m, an angle beyond +-360 deg or a pitch at the
+            Euler singularity, a gain ``k2`` above 1e6).
+    """
+    from uvms.model.rotations import PITCH_SINGULARITY_TOL
+
+    def fail(key: str, message: str) -> None:
+        raise ConfigError(message, path=path, key=f"campaign.{key}")
+
+    initial, obj = data.get("initial", {}), data.get("object", {})
+    checks = [
+        ("initial_position_m", _nominal3(initial, "position_m"), MAX_POSITION_M, "m"),
+        ("object_position_m", _nominal3(obj, "position_m"), MAX_POSITION_M, "m"),
+        ("initial_rpy_deg", _nominal3(initial, "rpy_deg"), MAX_ANGLE_DEG, "deg"),
+    ]
+    for key, nominal, bound, unit in checks:
+        ranges = getattr(schema, key)
+        for i, (lo, hi) in enumerate(ranges or ()):
+            reach = (nominal[i] + lo, nominal[i] + hi)
+            if max(abs(reach[0]), abs(reach[1])) > bound:
+                fail(
+                    f"{key}[{i}]",
+                    f"the variants reach {reach[0]:g} to {reach[1]:g} {unit} (the nominal "
+                    f"{nominal[i]:g} plus [{lo:g}, {hi:g}]), beyond +-{bound:g} {unit}",
+                )
+    if schema.initial_rpy_deg is not None:
+        limit = math.degrees(math.acos(PITCH_SINGULARITY_TOL))
+        lo, hi = schema.initial_rpy_deg[1]
+        pitch = _nominal3(initial, "rpy_deg")[1]
+        if not -limit < pitch + lo <= pitch + hi < limit:
+            fail(
+                "initial_rpy_deg[1]",
+                f"the variants' pitch reaches {pitch + lo:g} to {pitch + hi:g} deg: expected "
+                f"within +-{limit:.4f} deg (T(Theta) is singular at +-90 deg)",
+            )
+    scale = 1.0 if schema.gain_scale is None else schema.gain_scale[1]
+    for entry, name in zip(data.get("tasks", []), _task_names(data), strict=True):
+        k2 = entry.get("k2", 1.0) if isinstance(entry, dict) else 1.0
+        if not isinstance(k2, int | float) or not math.isfinite(k2):
+            continue
+        factor = schema.gains[name][1] if name in schema.gains else 1.0
+        if k2 * scale * factor > MAX_GAIN:
+            key = f"gains.{name}" if name in schema.gains else "gain_scale"
+            fail(
+                key,
+                f"task {name!r}'s k2 = {k2:g} reaches {k2 * scale * factor:g} in the variants, "
+                f"above {MAX_GAIN:g} (the bound of a gain)",
+            )
+
+
 def campaign_from_dict(data: dict[str, Any], path: str | None = None) -> CampaignSpec:
     """Validate the ``[campaign]`` table of a parsed mission file.
 
@@ -220,6 +310,7 @@ def campaign_from_dict(data: dict[str, Any], path: str | None = None) -> Campaig
                 path=path,
                 key=f"campaign.gains.{name}",
             )
+    _check_reach(schema, data, path)
     return CampaignSpec(
         initial_position_m=schema.initial_position_m,
         initial_rpy_deg=schema.initial_rpy_deg,

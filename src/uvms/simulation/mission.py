@@ -23,9 +23,11 @@ from pydantic import (
 
 from uvms._config import (
     MAX_ANGLE_DEG,
+    MAX_DT_S,
     MAX_POSITION_M,
     MAX_RATE_DEG_S,
     MAX_SPEED_M_S,
+    MIN_DT_S,
     AngleDeg,
     Coord,
     Gain,
@@ -90,9 +92,6 @@ __all__ = [
 # Every number of a mission file is bounded to what the simulation can honour: finite, and
 # small enough that squares, products with dt and sums over a run stay far from overflow.
 
-#: Shortest and longest control step, s.
-MIN_DT_S = 1e-6
-MAX_DT_S = 10.0
 #: Longest duration (and longest time in a profile, an activation or a fault), s.
 MAX_DURATION_S = 1e9
 #: Steps above which a mission runs only when asked (``allow_long`` / ``--allow-long``).

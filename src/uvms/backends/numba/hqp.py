@@ -17,6 +17,8 @@ norms, the dropped zero rows, the break points) is one compiled call here,
 
 from __future__ import annotations
 
+import math
+
 from uvms.backends.numba._jit import jit
 from uvms.backends.numba.activation import buffer_activation
 from uvms.backends.numba.layout import (
@@ -144,8 +146,9 @@ def hqp_stack_kernel(  # type: ignore[no-untyped-def]
         for r in range(a, b):
             if ineq:
                 s, bf = sigma[r], buffer[r]
-                lo_r = k2 * (lower[r] - s)
-                hi_r = k2 * (upper[r] - s)
+                # an open side stays open (k2 = 0 times inf would be NaN)
+                lo_r = lower[r] if math.isinf(lower[r]) else k2 * (lower[r] - s)
+                hi_r = upper[r] if math.isinf(upper[r]) else k2 * (upper[r] - s)
                 actrow[r] = act[r] * buffer_activation(s, lower[r], upper[r], bf)
             else:
                 lo_r = act[r] * (k2 * err[r] + k1 * sigma_dot_d[r] + bias[r])
