@@ -79,7 +79,11 @@ KINDS: dict[str, str] = {
     "numeric extremes": (
         "every numeric key of a mission set to +-1e308, +-1e-300, 0, +-1e20 and the integers "
         "2**63, 10**30, 10**400; the numbers that broke runs (dt, duration, damping, tolerance, "
-        "steps); `--runs`, `--workers`, `--seed` and `--connect-timeout` out of range"
+        "steps); `--runs`, `--workers`, `--seed` and `--connect-timeout` out of range; the "
+        "newer surface: every task type's keys, the seabed, an obstacle and the dynamic model's "
+        "keys under icat and hqp, every `[dynamics]` key of a robot file, every robot-file key, "
+        "every `[campaign]` range, the integration step, the API's targets, bounds, buffers "
+        "and gains"
     ),
     "summaries": (
         "a diverging loop (k2 dt = 2.5, no velocity limits), rows holding inf, a pitch of -90 "

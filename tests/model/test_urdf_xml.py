@@ -457,12 +457,16 @@ def test_an_encoding_declared_in_the_file_is_honoured(tmp_path) -> None:
 # -- agreement with an independent reader --------------------------------------------------------
 
 
-def test_skew_arm_joints_agree_with_yourdfpy() -> None:
+EXPORTER_URDF = DATA / "exporter_arm.urdf"
+
+
+@pytest.mark.parametrize("path", [SKEW_URDF, EXPORTER_URDF], ids=["skew_arm", "exporter_arm"])
+def test_every_joint_of_a_file_agrees_with_yourdfpy(path: Path) -> None:
     yourdfpy = pytest.importorskip("yourdfpy")
     from uvms.model.urdf_xml import read_urdf
 
-    theirs = yourdfpy.URDF.load(str(SKEW_URDF), build_scene_graph=False, load_meshes=False).robot
-    ours = read_urdf(SKEW_URDF)
+    theirs = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False).robot
+    ours = read_urdf(path)
     assert [j.name for j in ours.joints] == [j.name for j in theirs.joints]
     assert list(ours.links) == [link.name for link in theirs.links]
     for mine, other in zip(ours.joints, theirs.joints, strict=True):
@@ -476,6 +480,37 @@ def test_skew_arm_joints_agree_with_yourdfpy() -> None:
             for key in ("lower", "upper", "velocity"):
                 assert getattr(mine.limit, key) == getattr(other.limit, key), key
         assert (mine.mimic is None) == (other.mimic is None)
+
+
+@tried
+def test_an_exporters_file_loads_in_the_cli_with_its_habits_read_as_documented() -> None:
+    # xacro's header, materials, meshes, gazebo, transmission and ros2_control blocks, mimic
+    # fingers on a prismatic jaw, "+0.033", ".5", an xyz over three lines, velocity="0".
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "uvms.cli.main",
+            "model",
+            str(EXPORTER_URDF),
+            "--tip",
+            "jaws_base_link",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+    arm = read_urdf_arm(EXPORTER_URDF, tip_link="jaws_base_link")
+    assert arm.joint_names == ("axis_e", "axis_d", "axis_c", "axis_b")
+    assert arm.joint_velocity_limits[:3].tolist() == [0.5, 0.5, 0.5]
+    assert math.isinf(arm.joint_velocity_limits[3]) and np.all(np.isinf(arm.joint_limits[3]))
+    np.testing.assert_allclose(arm.chain.fixed[2][:3, 3], [-0.04, 0.0, -0.1453])
+    assert "joint 'finger_left_joint' mimics joint 'axis_a'" in refused(
+        EXPORTER_URDF, tip_link="finger_left"
+    )
+    assert "joint 'axis_a' is of type 'prismatic'" in refused(EXPORTER_URDF, tip_link="push_rod")
 
 
 def test_parse_urdf_reads_from_bytes_without_a_file() -> None:

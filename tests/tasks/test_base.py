@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+import re
+
 import numpy as np
 import pytest
 
@@ -353,3 +356,68 @@ def test_a_task_name_that_would_corrupt_a_log_column_is_an_input_error(name: obj
 def test_a_task_name_of_letters_digits_and_separators_is_kept() -> None:
     assert Heading([0.0], name="yaw_1.a-b").name == "yaw_1.a-b"
     assert Heading([0.0]).name == Heading.default_name
+
+
+# -- numeric extremes of the API: targets, bounds, buffers and gains ----------------------------
+
+numbers = pytest.mark.tried("numeric extremes")
+
+
+@numbers
+@pytest.mark.parametrize(
+    ("kwargs", "what"),
+    [
+        ({"target": [1e308]}, "depth.target"),
+        ({"target": [-2e9]}, "depth.target"),
+        ({"target": [0.0], "k2": 1e308}, "depth.k2"),
+        ({"target": [0.0], "k1": 1e7}, "depth.k1"),
+        ({"target": [0.0], "lower": [1e308], "buffer": [0.1]}, "depth.lower"),
+        ({"target": [0.0], "upper": [-1e10], "buffer": [0.1]}, "depth.upper"),
+        ({"target": [0.0], "lower": [0.0], "buffer": [1e308]}, "depth.buffer"),
+        ({"target": [0.0], "lower": [0.0], "buffer": [math.inf]}, "depth.buffer"),
+    ],
+    ids=["target-1e308", "target-2e9", "k2", "k1", "lower", "upper", "buffer", "buffer-inf"],
+)
+def test_an_api_number_beyond_what_a_step_can_honour_is_refused_naming_it(
+    kwargs: dict, what: str
+) -> None:
+    from uvms.errors import UvmsError
+    from uvms.tasks import Depth
+
+    with pytest.raises(UvmsError, match=re.escape(what)):
+        Depth(**kwargs)
+
+
+@numbers
+@pytest.mark.parametrize("method", ["paper", "icat", "hqp"])
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_heading_and_depth_bounds_at_the_extremes_give_finite_commands_without_warnings(
+    method: str, backend: str
+) -> None:
+    # Found trying the new surface: bounds of 1e308 overflowed in the activation and in the
+    # midpoint of an angle's bounds (RuntimeWarnings, and non-finite commands on numba).
+    import itertools
+    import warnings
+
+    from uvms import Controller, load_robot
+    from uvms.errors import UvmsError
+    from uvms.tasks import Depth, Heading
+
+    robot = load_robot("robcutt2")
+    q = np.zeros(robot.dof)
+    q[6:] = [0.1, 0.5, -0.5, 0.2]
+    values = [1e308, -1e308, 1e9, -1e9, 1e-300, 0.0, math.inf, -math.inf]
+    built = 0
+    for cls, (lo, hi), b in itertools.product(
+        (Heading, Depth), itertools.product(values, values), [1e9, 1e-300, 0.1]
+    ):
+        try:
+            task = cls(np.zeros(1), lower=[lo], upper=[hi], buffer=[b])
+        except UvmsError:
+            continue
+        built += 1
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            zeta = Controller(robot, [task], method, backend=backend).solve(q)
+        assert np.all(np.isfinite(zeta)), (cls.__name__, lo, hi, b)
+    assert built > 50

@@ -163,7 +163,7 @@ def test_continuous_joint_row_is_never_active(arm6, icat):
             ([-1.0] * 2, [1.0] * 2, 0.0),
             {},
             InputError,
-            r"joint_limits\.buffer: expected values > 0",
+            r"joint_limits\.buffer: expected values in \(0, ",
         ),
         (
             ([-1.0] * 2, [1.0] * 2, [0.1] * 3),

@@ -212,7 +212,7 @@ def test_manipulability_kernel_rows_at_and_near_a_singular_arm(kernel, joints):
         ({"lower": [0.01]}, InputError, r"manipulability\.buffer: an inequality task needs"),
         ({"lower": [math.nan], "buffer": 0.01}, InputError, r"manipulability\.lower: contains"),
         ({"lower": [0.01], "buffer": math.inf}, InputError, r"manipulability\.buffer"),
-        ({"k2": -0.5}, ControlError, r"manipulability\.k2: expected a gain >= 0"),
+        ({"k2": -0.5}, ControlError, r"manipulability\.k2: expected a gain in \[0, "),
         ({"name": ""}, InputError, "name: expected a name"),
     ],
 )

@@ -173,11 +173,11 @@ def test_tilt_target_defaults_to_upright():
         ({"target": "level"}, InputError, r"tilt\.target: expected a numeric vector"),
         ({"upper": [0.1]}, InputError, r"tilt\.buffer: an inequality task needs a buffer"),
         ({"upper": [math.nan], "buffer": 0.1}, InputError, r"tilt\.upper: contains NaN"),
-        ({"upper": [0.1], "buffer": [-0.1]}, InputError, r"tilt\.buffer: expected values > 0"),
+        ({"upper": [0.1], "buffer": [-0.1]}, InputError, r"tilt\.buffer: expected values in \(0, "),
         ({"upper": [0.1], "buffer": [0.1, 0.1]}, InputError, r"tilt\.buffer: expected shape"),
         ({"upper": "x", "buffer": 0.1}, InputError, r"tilt\.upper: expected 1 numbers"),
         ({"lower": [0.3], "upper": [0.1], "buffer": 0.1}, InputError, "lower <= upper"),
-        ({"k2": math.inf}, ControlError, r"tilt\.k2: expected a gain >= 0"),
+        ({"k2": math.inf}, ControlError, r"tilt\.k2: expected a gain in \[0, "),
         ({"k1": True}, ControlError, r"tilt\.k1: expected a number"),
     ],
 )

@@ -174,9 +174,11 @@ def inequality_activation(
     """
     s, lo, up = _bounds(sigma, lower, upper)
     b = _buffer(buffer, s.shape)
-    # sigma and b are finite, so an infinite bound gives -inf here (a = 0), never NaN.
-    a_up = _raised_cosine((s - (up - b)) / b)
-    a_lo = _raised_cosine(((lo + b) - s) / b)
+    # sigma and b are finite, so an infinite bound gives -inf here (a = 0), never NaN; a ratio
+    # beyond the float range (a tiny buffer far from a bound) is +-inf too, clipped to 0 or 1.
+    with np.errstate(over="ignore"):
+        a_up = _raised_cosine((s - (up - b)) / b)
+        a_lo = _raised_cosine(((lo + b) - s) / b)
     return np.maximum(a_up, a_lo)
 
 

@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
-from uvms._validation import FloatArray, as_vector, check_name, frozen
+from uvms._config import MAX_CONFIGURATION, MAX_GAIN, MAX_INTEGRAL
+from uvms._validation import FloatArray, as_vector, check_name, far_component, frozen
 from uvms.errors import ControlError, InputError, UnsupportedError
 from uvms.model.rotations import angles_in_bounds, wrap_angle
 from uvms.model.state import State
@@ -95,12 +96,14 @@ class Task(ABC):
         buffer: ArrayLike | None = None,
     ) -> None:
         self.name = check_name(self.default_name if name is None else name, "name")
-        self._target = frozen(as_vector(target, f"{self.name}.target", self.dim))
+        self._target = self._checked_target(target)
         for gain_name, gain in (("k1", k1), ("k2", k2)):
             if isinstance(gain, bool) or not isinstance(gain, int | float | np.floating):
                 raise ControlError(f"{self.name}.{gain_name}: expected a number, got {gain!r}")
-            if not np.isfinite(gain) or gain < 0:
-                raise ControlError(f"{self.name}.{gain_name}: expected a gain >= 0, got {gain}")
+            if not (0 <= gain <= MAX_GAIN):  # also NaN
+                raise ControlError(
+                    f"{self.name}.{gain_name}: expected a gain in [0, {MAX_GAIN:g}], got {gain}"
+                )
         self.k1 = float(k1)
         self.k2 = float(k2)
         self._bounds: tuple[FloatArray, FloatArray, FloatArray] | None = None
@@ -128,15 +131,15 @@ class Task(ABC):
         """
         if isinstance(ki, bool) or not isinstance(ki, int | float | np.floating):
             raise ControlError(f"{self.name}.ki: expected a number, got {ki!r}")
-        if not np.isfinite(ki) or ki < 0:
-            raise ControlError(f"{self.name}.ki: expected a gain >= 0, got {ki}")
+        if not (0 <= ki <= MAX_GAIN):  # also NaN
+            raise ControlError(f"{self.name}.ki: expected a gain in [0, {MAX_GAIN:g}], got {ki}")
         if isinstance(integral_limit, bool) or not isinstance(
             integral_limit, int | float | np.floating
         ):
             raise ControlError(
                 f"{self.name}.integral_limit: expected a number, got {integral_limit!r}"
             )
-        if math.isnan(integral_limit) or integral_limit <= 0:
+        if not (0 < integral_limit <= MAX_INTEGRAL or integral_limit == math.inf):
             raise ControlError(
                 f"{self.name}.integral_limit: expected a bound > 0 (inf for none), got "
                 f"{integral_limit}"
@@ -168,8 +171,11 @@ class Task(ABC):
             if np.ndim(buffer) == 0
             else as_vector(buffer, f"{self.name}.buffer", n)
         )
-        if not np.all(np.isfinite(b)) or np.any(b <= 0.0):
-            raise InputError(f"{self.name}.buffer: expected values > 0, got {b.tolist()}")
+        if not np.all((b > 0.0) & (b <= MAX_CONFIGURATION)):  # also NaN and inf
+            raise InputError(
+                f"{self.name}.buffer: expected values in (0, {MAX_CONFIGURATION:g}], got "
+                f"{b.tolist()}"
+            )
         if np.any(lo > hi) or np.any(lo == np.inf) or np.any(hi == -np.inf):
             raise InputError(
                 f"{self.name}: expected lower <= upper, got lower={lo.tolist()}, "
@@ -190,6 +196,12 @@ class Task(ABC):
             ) from None
         if np.any(np.isnan(arr)):
             raise InputError(f"{self.name}.{what}: contains NaN: {arr.tolist()}")
+        far = np.isfinite(arr) & (np.abs(arr) > MAX_CONFIGURATION)
+        if np.any(far):
+            raise InputError(
+                f"{self.name}.{what}: expected bounds within +-{MAX_CONFIGURATION:g} (task "
+                f"units), or -inf/inf for none, got {arr.tolist()}"
+            )
         return arr
 
     def bounded_value(self, state: State) -> FloatArray:
@@ -230,7 +242,17 @@ class Task(ABC):
 
     def set_target(self, target: ArrayLike) -> None:
         """Replace the goal (copied and made read-only)."""
-        self._target = frozen(as_vector(target, f"{self.name}.target", self.dim))
+        self._target = self._checked_target(target)
+
+    def _checked_target(self, target: ArrayLike) -> FloatArray:
+        """``target`` as a read-only vector of finite components within
+        +-:data:`~uvms._config.MAX_CONFIGURATION` (task units)."""
+        what = f"{self.name}.target"
+        arr = as_vector(target, what, self.dim)
+        far = far_component(arr, what, MAX_CONFIGURATION, "task units")
+        if far is not None:
+            raise InputError(far)
+        return frozen(arr)
 
     @abstractmethod
     def value(self, state: State) -> FloatArray:
