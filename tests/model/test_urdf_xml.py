@@ -210,14 +210,6 @@ XML = {
 
 
 @tried
-@pytest.mark.parametrize("case", sorted(XML))
-def test_xml_that_is_not_well_formed_is_refused_naming_the_line(tmp_path, case) -> None:
-    data, fragment = XML[case]
-    message = refused(write(tmp_path, data))
-    assert fragment in message, message
-
-
-@tried
 def test_a_urdf_cut_short_is_refused_by_run_too_and_nothing_is_written(tmp_path) -> None:
     # Issue 26: a URDF cut short after its second joint loaded as a 2-joint arm, and a mission
     # on it ran and reported success with the third joint gone.
@@ -369,11 +361,19 @@ ELEMENTS = {
 }
 
 
+#: XML that is not well formed (refused naming the line) and elements or numbers that are
+#: wrong (refused naming the joint or link), each with a fragment of the message.
+BAD = {
+    **{f"xml: {k}": v for k, v in XML.items()},
+    **{f"element: {k}": v for k, v in ELEMENTS.items()},
+}
+
+
 @tried
-@pytest.mark.parametrize("case", sorted(ELEMENTS))
-def test_a_bad_element_or_number_is_refused_naming_the_joint_or_link(tmp_path, case) -> None:
-    text, fragment = ELEMENTS[case]
-    message = refused(write(tmp_path, text))
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_xml_or_a_bad_element_is_refused_naming_the_line_joint_or_link(tmp_path, case) -> None:
+    data, fragment = BAD[case]
+    message = refused(write(tmp_path, data))
     assert fragment in message, message
 
 

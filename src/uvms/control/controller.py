@@ -317,9 +317,12 @@ class Controller:
                 sigma = task.bounded_value(state)
                 J = task.jacobian(state)
                 a = alpha[i] * inequality_activation(sigma, lo, hi, b)
-                # an open side stays open (k2 = 0 times inf would be NaN)
-                lower = np.where(np.isinf(lo), lo, task.k2 * (lo - sigma))
-                upper = np.where(np.isinf(hi), hi, task.k2 * (hi - sigma))
+                # an open side stays open (k2 = 0 times inf would be NaN): k2 (bound - sigma)
+                # is computed where the bound is finite only
+                lower = np.array(lo, dtype=float)
+                upper = np.array(hi, dtype=float)
+                np.multiply(task.k2, lower - sigma, out=lower, where=np.isfinite(lower))
+                np.multiply(task.k2, upper - sigma, out=upper, where=np.isfinite(upper))
                 if self.hqp_ramp:  # the bound relaxed by 1/a: none at a = 0, the damper at 1
                     on = a > 0.0
                     safe = np.where(on, a, 1.0)
