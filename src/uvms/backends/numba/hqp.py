@@ -18,6 +18,8 @@ hierarchy in the same call (:mod:`uvms.backends.numba.hqp_solve`, DAQP's C code)
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from uvms.backends.numba._jit import jit
@@ -151,8 +153,9 @@ def hqp_stack_kernel(  # type: ignore[no-untyped-def]
         for r in range(a, b):
             if ineq:
                 s, bf = sigma[r], buffer[r]
-                lo_r = k2 * (lower[r] - s)
-                hi_r = k2 * (upper[r] - s)
+                # an open side stays open (k2 = 0 times inf would be NaN)
+                lo_r = lower[r] if math.isinf(lower[r]) else k2 * (lower[r] - s)
+                hi_r = upper[r] if math.isinf(upper[r]) else k2 * (upper[r] - s)
                 actrow[r] = act[r] * buffer_activation(s, lower[r], upper[r], bf)
                 if ramp:
                     if actrow[r] > 0.0:
