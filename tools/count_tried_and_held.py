@@ -53,6 +53,7 @@ TEST_PATHS = (
     "tests/model/test_loader.py",
     "tests/model/test_urdf_xml.py",
     "tests/backends/test_numba_rotations.py",
+    "tests/model/test_dynamics_params.py",
 )
 
 #: The kinds, in table order, with what their cases try.
