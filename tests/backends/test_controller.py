@@ -290,9 +290,10 @@ def test_controller_saturates_into_the_robot_limits_when_asked(mission: Mission)
         assert scales[0] < 1.0 and list(scales) == sorted(scales, reverse=True)
 
 
-def test_hqp_runs_its_compiled_stack_and_the_mission_loop_refuses_it(mission: Mission) -> None:
+def test_hqp_runs_its_compiled_stack_and_the_batch_step_refuses_it(mission: Mission) -> None:
     """ "hqp": the compiled controller builds the rows and calls DAQP (no notice on "auto");
-    the mission loop's compiled solve cannot call DAQP and says so by name."""
+    the batch step has no strict hierarchy and says so by name; the compiled mission loop
+    runs it."""
     tasks = [s.task for s in mission.tasks]
     fast = FastController(mission.robot, tasks, "hqp")
     auto = Controller(mission.robot, tasks, "hqp")
@@ -302,8 +303,8 @@ def test_hqp_runs_its_compiled_stack_and_the_mission_loop_refuses_it(mission: Mi
     np.testing.assert_allclose(fast.step(q), ref.solve(q), rtol=0, atol=1e-9)
     with pytest.raises(UnsupportedError, match="hqp"):
         fast.step_batch(q[None, :])
-    with pytest.raises(UnsupportedError, match="hqp"):
-        uvms.simulate(mission.with_method("hqp"), backend="numba")
+    run = uvms.simulate(mission.with_method("hqp"), backend="numba")
+    assert run.summary["backend"] == "numba" and run.summary["hqp_unsolved_steps"] == 0
 
 
 @pytest.mark.parametrize("method", ["icat", "paper", "classical"])

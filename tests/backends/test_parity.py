@@ -37,7 +37,7 @@ from uvms.simulation.mission import _MissionSchema, mission_from_dict
 from uvms.tasks import TASK_TYPES, Task
 
 STEP_TOL = 1e-10
-#: The methods with a compiled twin ("hqp" calls DAQP: NumPy only).
+#: The methods of the compiled step ("hqp" has its own compiled step: .hqp).
 COMPILED = tuple(METHOD_CODES)
 LOG_TOL = 1e-9
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -83,17 +83,8 @@ def _dynamic_in_a_current() -> dict[str, Any]:
 
 
 def assert_runs_agree(mission: Mission) -> None:
-    """Both backends on ``mission``: logs to LOG_TOL, summaries equal (floats to LOG_TOL).
-
-    A method without a compiled twin ("hqp") is refused by name on ``backend="numba"``, and
-    ``"auto"`` runs the reference and says so."""
-    if mission.method not in METHOD_CODES:
-        with pytest.raises(uvms.UnsupportedError, match=mission.method):
-            uvms.simulate(mission, backend="numba")
-        with pytest.warns(uvms.BackendNotice, match=mission.method):
-            auto = uvms.simulate(mission)
-        assert auto.summary["backend"] == "numpy" and mission.method in auto.summary["backend_note"]
-        return
+    """Both backends on ``mission``: logs to LOG_TOL, summaries equal (floats to LOG_TOL);
+    every method, "hqp" too (its compiled solve is DAQP's C code)."""
     ref = uvms.simulate(mission, backend="numpy")
     fast = uvms.simulate(mission, backend="numba")
     assert fast.summary["backend"] == "numba" and ref.summary["backend"] == "numpy"

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import tomllib
+import warnings
 from importlib import resources
 from typing import Any
 
@@ -144,14 +145,15 @@ def test_a_moving_object_is_followed_by_default_and_a_measured_one_overrides_it(
     assert np.any(a.zeta) and not np.allclose(c.zeta, a.zeta)
 
 
-def test_hqp_runs_on_the_numpy_solve_and_auto_says_so() -> None:
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_hqp_steps_reproduce_its_run_on_both_backends(backend: str) -> None:
+    """ "hqp" (its compiled solve on "auto", no notice): the stepper's commands are the run's
+    log bit for bit on each backend."""
     mission = _mission("paper-grasp-limits", 0.5).with_method("hqp")
-    with pytest.raises(uvms.UnsupportedError, match="hqp"):
-        uvms.MissionStepper(mission, backend="numba")
-    with pytest.warns(uvms.BackendNotice, match="hqp"):
-        stepper = uvms.MissionStepper(mission)
-    assert stepper.backend == "numpy"
-    _assert_reproduces(mission, "numpy")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", uvms.BackendNotice)
+        assert uvms.MissionStepper(mission).backend == "numba"
+    _assert_reproduces(mission, backend)
 
 
 def test_reset_returns_to_the_missions_start() -> None:

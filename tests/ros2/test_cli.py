@@ -27,7 +27,7 @@ def _main(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str
         (["serve", "bluerov-grasp", "--bag", "out.bag"], "--bag: expected a FILE.mcap"),
         (["run", "bluerov-grasp", "--bag", "out.db3"], "--bag: expected a FILE.mcap"),
         (["serve", "no-such-mission"], "no-such-mission"),
-        (["serve", "bluerov-grasp", "--method", "hqp", "--backend", "numba"], "hqp"),
+        (["serve", "bluerov-grasp", "--method", "nope"], "'nope' is not one of"),
     ],
 )
 def test_a_bad_option_is_one_line_on_stderr_and_exit_status_2(capsys, args, words):

@@ -40,16 +40,15 @@ GRASPER = 2  # the grasper's index in the stack (below the block and the heading
 KI = 2.0
 SCENARIOS = ("hold", "depth", "saturated")
 METHODS = ("paper", "augmented", "classical", "icat", "hqp")
-#: Every method on the compiled loop (but "hqp", whose solve is not compiled) in every
-#: scenario; the NumPy reference's solve for every method in "hold" and for "hqp" in all (the
-#: backends share every formula of the loop but the solve: tests/backends/test_parity.py).
+#: Every method on the compiled loop in every scenario; the NumPy reference's solve for every
+#: method in "hold" (the backends share every formula of the loop but the solve:
+#: tests/backends/test_parity.py).
 CASES = [
     (scenario, method, backend)
     for scenario in SCENARIOS
     for method in METHODS
     for backend in ("numba", "numpy")
-    if (backend == "numba" and method != "hqp")
-    or (backend == "numpy" and (method == "hqp" or scenario == "hold"))
+    if backend == "numba" or scenario == "hold"
 ]
 
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 import tomllib
-import warnings
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -24,7 +23,6 @@ import pytest
 import uvms
 from uvms.backends.numba.joint_box import stopping_position
 from uvms.dynamics.servos import servo_acceleration
-from uvms.errors import BackendNotice
 from uvms.simulation.joint_range import JOINT_RANGE_TOLERANCE
 from uvms.simulation.mission import mission_from_dict
 
@@ -59,9 +57,7 @@ def lag_mission(robot: Path, method: str, **limits: Any) -> uvms.Mission:
 
 
 def run(mission: uvms.Mission) -> uvms.Result:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", BackendNotice)  # "hqp": the NumPy reference
-        return uvms.simulate(mission, backend="auto")
+    return uvms.simulate(mission, backend="numba")
 
 
 def joints_past_range(result: uvms.Result) -> np.ndarray:

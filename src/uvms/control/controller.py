@@ -135,6 +135,9 @@ class Controller:
         ]
         self._last_activations: list[FloatArray] = [np.zeros(t.dim) for t in self.tasks]
         self._activations_stale = False  # the compiled step's are read on demand
+        #: ``"hqp"``: the QPs DAQP failed on at the last :meth:`contributions` (each warned
+        #: of; its level kept the point of the levels above), empty if none.
+        self.last_unsolved: tuple[str, ...] = ()
         #: Why ``backend="auto"`` did not take the compiled backend, or ``None``.
         self.backend_note: str | None = None
         self._compiled = None
@@ -342,6 +345,7 @@ class Controller:
         if self.method == "hqp":
             levels = self._hqp_levels(state, active, references, integrals)
             zeta = np.zeros(self.robot.dof)
+            self.last_unsolved = ()
             if levels:
                 sol = hqp_solve_info(
                     levels,
@@ -352,6 +356,7 @@ class Controller:
                     on_failure="keep",
                 )
                 zeta = np.array(sol.zeta)
+                self.last_unsolved = sol.unsolved
                 for problem in sol.unsolved:
                     warn_unsolved(problem)
             return (

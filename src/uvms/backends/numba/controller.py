@@ -21,9 +21,8 @@ from numpy.typing import ArrayLike, NDArray
 from uvms._config import MAX_CONFIGURATION
 from uvms._validation import FloatArray, far_component, refuse_complex
 from uvms.backends.numba import layout as L  # noqa: N812
-from uvms.backends.numba.daqp_c import check_version
-from uvms.backends.numba.hqp import hqp_step_kernel
-from uvms.backends.numba.hqp_solve import HQP_BAD_BOX, HQP_LEAST_NORM_FAILED, attempt_settings
+from uvms.backends.numba.hqp import hqp_step_kernel, hqp_work, unsolved_text
+from uvms.backends.numba.hqp_solve import HQP_BAD_BOX
 from uvms.backends.numba.layout import BAD_CODE, BAD_INPUT, BAD_REFERENCE, OK, SINGULAR
 from uvms.backends.numba.pack import STACK_ONLY, Packed, pack_problem
 from uvms.backends.numba.step import (
@@ -35,8 +34,8 @@ from uvms.backends.numba.step import (
 )
 from uvms.control.controller import check_method_and_tasks
 from uvms.control.damping import DEFAULT_RTOL, DampingRule, resolve_damping
-from uvms.control.methods.hqp import check_regularization, weight_matrix
-from uvms.control.methods.hqp_solver import DAQP_ATTEMPTS, exit_flags_text, warn_unsolved
+from uvms.control.methods.hqp import check_regularization
+from uvms.control.methods.hqp_solver import DAQP_ATTEMPTS, warn_unsolved
 from uvms.control.pinv import check_rtol
 from uvms.control.saturation import check_limits
 from uvms.errors import ControlError, InputError, SingularityError, UnsupportedError, UvmsError
@@ -167,19 +166,7 @@ class NumbaController:
         self._sat_upper = np.ascontiguousarray(upper)
         self._scales = np.empty(max(p.n_tasks, 1))
         if self._hqp:
-            dof, mt = p.dof, p.m_total
-            check_version()
-            self._W, self._cinv_t = weight_matrix(self.weights, dof)
-            self._settings, self._tols = attempt_settings()
-            self._flags = np.zeros(2 * len(DAQP_ATTEMPTS), dtype=np.int64)
-            self._info = np.zeros(3, dtype=np.int64)
-            self._zeta = np.empty(dof)
-            self._A = np.empty((max(mt, 1), dof))
-            self._bl = np.empty(dof + mt)
-            self._bu = np.empty(dof + mt)
-            self._breaks = np.empty(p.n_tasks + 1, dtype=np.intc)
-            self._counts = np.zeros(2, dtype=np.int64)
-            self._box = (self._sat_lower, self._sat_upper)
+            self._hw = hqp_work(p, self.weights, self.hqp_ramp, self.hqp_regularization)
         #: Rows of each task in the flat reference arrays, by task name.
         self.slices: dict[str, slice] = dict(p.slices)
 
@@ -365,26 +352,21 @@ class NumbaController:
         """``"hqp"``: the compiled rows and the strict hierarchy in one compiled call (DAQP's C
         code; ``box``: the velocity limits as hard bounds)."""
         sd, sr, act, obj = self._inputs(sigma_d, sigma_dot_d, active, object_in_world)
+        hw = self._hw
         status = hqp_step_kernel(
             q, sd, sr, self._zero_rate, act, obj, self._fp, self._ip, self._work,
-            self._sat_lower, self._sat_upper, box, self.hqp_ramp, self._A, self._bl, self._bu,
-            self._breaks,
-            self._counts, self._W, self._cinv_t, self.hqp_regularization, self._settings,
-            self._tols, self._zeta,
-            self._flags, self._info,
+            self._sat_lower, self._sat_upper, box, hw,
         )  # fmt: skip
         if status:
             raise_for_status(int(status), np.asarray(q))
-        code = int(self._info[0])
+        code = int(hw.info[0])
         if code:
-            levels, rows = int(self._counts[1]) - 1, int(self._counts[0])
+            levels, rows = int(hw.counts[1]) - 1, int(hw.counts[0])
             where = f" ({levels} levels, {rows} rows, n = {self._dof})"
             if code == HQP_BAD_BOX:
                 raise ControlError(f"hqp: DAQP's point is outside the hard bounds{where}")
-            what = "the least-norm point" if code == HQP_LEAST_NORM_FAILED else f"level {code}"
-            tries = self._flags[len(DAQP_ATTEMPTS) :]
-            warn_unsolved(f"hqp: DAQP failed on {what}{where}: {exit_flags_text(tries)}")
-        return self._zeta.copy()
+            warn_unsolved(unsolved_text(code, hw.flags[len(DAQP_ATTEMPTS) :], where))
+        return hw.zeta.copy()
 
     def solve(
         self,

@@ -40,6 +40,7 @@ __all__ = [
     "PROBLEM",
     "RESULT",
     "SETTINGS",
+    "SETTINGS_WORDS",
     "check_version",
     "daqp_qp",
     "settings_buffer",
@@ -128,6 +129,10 @@ RESULT = np.dtype(
         "itemsize": 64,
     }
 )
+
+#: A ``DAQPSettings`` in 64-bit words (an int64 row of that many holds one: the kernels pass
+#: only its address).
+SETTINGS_WORDS = SETTINGS.itemsize // 8
 
 #: DAQP's defaults (``constants.h``), the fields a caller does not set.
 _DEFAULTS: dict[str, float] = {

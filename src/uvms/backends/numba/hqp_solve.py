@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from uvms.backends.numba._jit import jit
-from uvms.backends.numba.daqp_c import daqp_qp
+from uvms.backends.numba.daqp_c import daqp_qp, settings_buffer
 from uvms.control.methods.hqp_solver import (
     BOUND_TOL,
     DAQP_ATTEMPTS,
@@ -45,12 +45,13 @@ HQP_BAD_BOX = -2
 
 
 def attempt_settings(iter_limit: int = 10_000) -> tuple[np.ndarray, np.ndarray]:
-    """The ``DAQPSettings`` buffers of :data:`~uvms.control.methods.hqp_solver.DAQP_ATTEMPTS`
-    (k, 136) uint8, with ``iter_limit``, and their feasibility tolerances (k,)."""
-    from uvms.backends.numba.daqp_c import settings_buffer
-
+    """The ``DAQPSettings`` of :data:`~uvms.control.methods.hqp_solver.DAQP_ATTEMPTS` with
+    ``iter_limit``, (k, SETTINGS_WORDS) int64 (each row one struct's bytes), and their
+    feasibility tolerances (k,)."""
     bufs = np.stack([settings_buffer(**a, iter_limit=iter_limit) for a in DAQP_ATTEMPTS])
-    return bufs, np.array([a["primal_tol"] for a in DAQP_ATTEMPTS])
+    return np.ascontiguousarray(bufs.view(np.int64)), np.array(
+        [a["primal_tol"] for a in DAQP_ATTEMPTS]
+    )
 
 
 @jit
@@ -375,7 +376,8 @@ def hqp_solve_compiled(  # type: ignore[no-untyped-def]
             ``k > 0``: DAQP failed on level ``k`` with every setting, and that level kept the
             point of the levels above (the first such QP; the solve went on);
             :data:`HQP_LEAST_NORM_FAILED`: the same for the least-norm QP (zeta is the last
-            level's point); :data:`HQP_BAD_BOX`: the point left the box (zeta not written).
+            level's point); :data:`HQP_BAD_BOX`: the point left the box (zeta holds it, not
+            clipped where it is outside).
 
     Returns:
         The status (as ``info[0]``).

@@ -191,3 +191,4 @@ SINGULAR = 1  # an active task needs T(Theta) at pitch +-90 deg
 BAD_CODE = 2  # a packed code unknown to the kernels (a packing bug)
 BAD_INPUT = 3  # a non-finite configuration q
 BAD_REFERENCE = 4  # a non-finite sigma_d or sigma_dot_d
+OUT_OF_BOX = 5  # "hqp": the least-norm point left the velocity box beyond the tolerance

@@ -34,6 +34,12 @@ from uvms.backends.numba._jit import jit
 from uvms.backends.numba.control_phase import control_post, control_pre
 from uvms.backends.numba.controller import raise_for_status
 from uvms.backends.numba.dynloop import pack_dynamic
+from uvms.backends.numba.hqp import (
+    hqp_solve_phase,
+    hqp_work,
+    out_of_box_reason,
+    unsolved_text,
+)
 from uvms.backends.numba.layout import (
     G_OPAQUE,
     I_GRP_KIND,
@@ -43,6 +49,7 @@ from uvms.backends.numba.layout import (
     IW_NLEV,
     IWS,
     OK,
+    OUT_OF_BOX,
     SINGULAR,
     W_ACTROW,
     W_INCS,
@@ -54,6 +61,7 @@ from uvms.backends.numba.missionpack import (
     STOP_DIVERGED,
     STOP_DIVERGED_STATE,
     STOP_NONE,
+    STOP_OUT_OF_BOX,
     STOP_SINGULAR,
     STOP_SINGULAR_START,
     pack_mission,
@@ -66,7 +74,8 @@ from uvms.backends.numba.profiles import profile_timing
 from uvms.backends.numba.step import solve
 from uvms.control.activation import margin
 from uvms.control.controller import Controller
-from uvms.errors import SingularityError, UnsupportedError
+from uvms.control.methods.hqp_solver import out_of_box_text, warn_unsolved
+from uvms.errors import ControlError, SingularityError, UnsupportedError
 from uvms.model.state import State
 from uvms.simulation.loop import divergence, layout_of, state_divergence
 from uvms.simulation.mission import Mission
@@ -127,21 +136,30 @@ def mission_post(md, st, ps, sc, fp, ip, w, iw, row, noisy, dyn_f, dyn_p, dyn_i,
 
 
 @jit
-def run_chunk(md, st, ps, sc, fp, ip, w, iw, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w, noise, noisy, out):  # type: ignore[no-untyped-def]
+def run_chunk(  # type: ignore[no-untyped-def]
+    md, st, ps, sc, fp, ip, w, iw, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w, noise, noisy, out, hw=None
+):
     """Steps of the mission with the compiled solve until ``out`` (rows, width) is full or
     the run ends; returns the number of rows written (``noise`` (rows, 6+n): each step's
-    measurement noise when ``noisy``)."""
+    measurement noise when ``noisy``). ``hw``: ``None``, or the :data:`.hqp.HqpWork` of an
+    ``"hqp"`` mission, whose solve is then :func:`.hqp.hqp_solve_phase` (a specialisation
+    of its own: the branch not taken is not compiled)."""
     rows = out.shape[0]
     written = 0
     while written < rows and st.stop[0] == STOP_NONE and st.k[0] <= md.steps:
         status, singular = mission_pre(md, st, ps, sc, fp, ip, w, noise, written, noisy)
         if status != OK:
             break
-        status = solve(sc.sd, sc.rate, sc.bias, sc.act, singular, fp, ip, w, iw, sc.cmd)
+        if hw is None:
+            status = solve(sc.sd, sc.rate, sc.bias, sc.act, singular, fp, ip, w, iw, sc.cmd)
+        else:
+            status = hqp_solve_phase(sc, singular, fp, ip, w, iw, hw, st.k[0])
         if status != OK:
             if status == SINGULAR:
                 st.stop[0] = STOP_SINGULAR_START if st.k[0] == 0 else STOP_SINGULAR
                 st.abort_pitch[0] = sc.qn[4] if noisy else sc.q[4]
+            elif status == OUT_OF_BOX:
+                st.stop[0] = STOP_OUT_OF_BOX
             else:
                 st.stop[0] = STOP_BAD_CODE
             break
@@ -252,6 +270,11 @@ class _MissionRun:
 class NumbaRunner(_MissionRun):
     """A mission on the compiled backend, a chunk of rows per compiled call (module docstring).
 
+    An ``"hqp"`` mission's solve is :func:`.hqp.hqp_solve_phase` (DAQP's C code). The QPs
+    DAQP failed on with every setting (their levels kept the point of the levels above) are
+    one :class:`~uvms.errors.UvmsWarning` per chunk, the first one's text as the NumPy
+    reference's, and counted in the summary (``hqp_unsolved_steps``, both backends).
+
     Raises:
         UnsupportedError: A task, damping rule or method the backend cannot run (named).
     """
@@ -259,16 +282,46 @@ class NumbaRunner(_MissionRun):
     backend = "numba"
 
     def __init__(self, mission: Mission) -> None:
-        super().__init__(mission)
+        hqp = mission.method in STACK_ONLY
+        super().__init__(mission, stack_only=hqp)
+        self._hw = (
+            hqp_work(self.packed, mission.weights, mission.hqp_ramp, mission.hqp_regularization)
+            if hqp
+            else None
+        )
+        if hqp:
+            self.info.extra["hqp_unsolved_steps"] = 0
 
     def _run(self, out: FloatArray, noise: FloatArray) -> int:
         r = self.records
         p = self.packed
+        hw = self._hw
+        if hw is not None:
+            hw.failed[0] = 0
         written = run_chunk(
             r.md, r.st, r.ps, r.sc, p.fp, p.ip, self._w, self._iw, *self._dyn,
-            noise, self._noisy, out,
+            noise, self._noisy, out, hw,
         )  # fmt: skip
+        if hw is not None:
+            self._report_hqp(hw)
         return int(written)
+
+    def _report_hqp(self, hw: Any) -> None:
+        """The chunk's unsolved QPs (a warning and the summary's count) and an out-of-box
+        stop's reason."""
+        dt, dof = self.mission.dt, self._dof
+        count = int(hw.failed[0])
+        if count:
+            self.info.extra["hqp_unsolved_steps"] += count
+            where = f" ({int(hw.failed_size[0])} levels, {int(hw.failed_size[1])} rows, n = {dof})"
+            text = unsolved_text(int(hw.failed[2]), hw.failed_flags, where)
+            more = f" (and at {count - 1} more steps)" if count > 1 else ""
+            warn_unsolved(f"{text}, at t = {int(hw.failed[1]) * dt:.4g} s{more}")
+        st = self.records.st
+        if int(st.stop[0]) == STOP_OUT_OF_BOX and self.info.abort_reason is None:
+            t = int(st.k[0]) * dt
+            where = f" ({int(hw.counts[1]) - 1} levels, {int(hw.counts[0])} rows, n = {dof})"
+            self._stop(t, out_of_box_reason(t, out_of_box_text(float(hw.excess[0]), where)))
 
 
 class NumpySolve:
@@ -360,9 +413,12 @@ class ReferenceSolveRunner(_MissionRun):
     backend = "numpy"
 
     def __init__(self, mission: Mission) -> None:
-        super().__init__(mission, stack_only=mission.method in STACK_ONLY, opaque=True)
+        self._hqp = mission.method in STACK_ONLY
+        super().__init__(mission, stack_only=self._hqp, opaque=True)
         self._solve = NumpySolve(mission, self.packed, self._w, self._iw)
         self._opaque = _OpaqueTasks.of(mission, self.packed, self._w)
+        if self._hqp:
+            self.info.extra["hqp_unsolved_steps"] = 0
 
     def _run(self, out: FloatArray, noise: FloatArray) -> int:
         r = self.records
@@ -389,6 +445,15 @@ class ReferenceSolveRunner(_MissionRun):
                 r.st.stop[0] = STOP_SINGULAR
                 self._stop(t, f"representation singularity at t = {t:.4g} s: {exc}")
                 break
+            except ControlError as exc:  # "hqp": its least-norm point left the velocity box
+                if not self._hqp:
+                    raise
+                t = k * self.mission.dt
+                r.st.stop[0] = STOP_OUT_OF_BOX
+                self._stop(t, out_of_box_reason(t, str(exc)))
+                break
+            if self._hqp and self._solve.controller.last_unsolved:
+                self.info.extra["hqp_unsolved_steps"] += 1
             more = mission_post(
                 r.md, r.st, r.ps, r.sc, p.fp, p.ip, self._w, self._iw, out[written],
                 self._noisy, *self._dyn,

@@ -70,6 +70,7 @@ STOP_DIVERGED = 2  # uvms.simulation.loop.divergence: a non-finite zeta, command
 STOP_SINGULAR_START = 3  # ... at the very first step (the run raises)
 STOP_BAD_CODE = 4  # a packing bug
 STOP_DIVERGED_STATE = 5  # uvms.simulation.loop.state_divergence: q beyond DIVERGENCE_BOUND
+STOP_OUT_OF_BOX = 6  # "hqp": its least-norm point left the velocity box (the reason says)
 
 #: Floats of the SO(3) geodesic's scratch (:func:`.control_phase.geodesic`).
 GEO_SIZE = 40

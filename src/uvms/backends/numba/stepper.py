@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -26,9 +27,11 @@ from numpy.typing import ArrayLike
 from uvms._validation import FloatArray, as_vector
 from uvms.backends.numba.control_phase import control_post, control_pre, log_control
 from uvms.backends.numba.controller import raise_for_status
+from uvms.backends.numba.hqp import hqp_solve_phase, hqp_work, unsolved_text
 from uvms.backends.numba.layout import (
     BAD_CODE,
     OK,
+    OUT_OF_BOX,
     SINGULAR,
     W_ACTROW,
     W_GRASPER,
@@ -38,11 +41,12 @@ from uvms.backends.numba.layout import (
 )
 from uvms.backends.numba.loop import NumpySolve
 from uvms.backends.numba.missionpack import pack_mission, pack_mission_problem, reset_control
-from uvms.backends.numba.pack import unsupported_method
+from uvms.backends.numba.pack import STACK_ONLY, unsupported_method
 from uvms.backends.numba.priority import METHOD_CODES
 from uvms.backends.numba.step import solve
 from uvms.control.engines import check_backend
-from uvms.errors import BackendNotice, InputError, SingularityError
+from uvms.control.methods.hqp_solver import out_of_box_text, warn_unsolved
+from uvms.errors import BackendNotice, ControlError, InputError, SingularityError
 from uvms.simulation.loop import layout_of
 from uvms.simulation.mission import Mission
 
@@ -115,8 +119,8 @@ class MissionStepper:
             ``"numpy"`` (the NumPy reference controller's solve).
 
     Raises:
-        UnsupportedError: ``backend="numba"`` and a method without a compiled solve
-            (``"hqp"``), or a task without a compiled description.
+        UnsupportedError: ``backend="numba"`` and a method without a compiled solve, or a
+            task without a compiled description.
         InputError: An unknown backend.
     """
 
@@ -124,7 +128,8 @@ class MissionStepper:
         if not isinstance(mission, Mission):
             raise InputError(f"mission: expected a Mission, got {type(mission).__name__}")
         choice = check_backend(backend)
-        compiled = mission.method in METHOD_CODES
+        hqp = mission.method in STACK_ONLY
+        compiled = mission.method in METHOD_CODES or hqp
         if choice == "numba" and not compiled:
             raise unsupported_method(mission.method)
         self.backend = "numba" if compiled and choice != "numpy" else "numpy"
@@ -143,6 +148,11 @@ class MissionStepper:
         self._numpy = (
             NumpySolve(mission, self._packed, self._w, self._iw)
             if self.backend == "numpy"
+            else None
+        )
+        self._hw: Any = (  # the HqpWork of a compiled "hqp" solve
+            hqp_work(self._packed, mission.weights, mission.hqp_ramp, mission.hqp_regularization)
+            if hqp and self._numpy is None
             else None
         )
         self._dof = mission.robot.dof
@@ -207,6 +217,8 @@ class MissionStepper:
                 self._numpy(st, sc, sc.q)
             except SingularityError:
                 status = SINGULAR
+        elif ok and self._hw is not None:
+            status = self._hqp_solve(bool(singular))
         elif ok:
             status = int(solve(sc.sd, sc.rate, sc.bias, sc.act, singular, p.fp, p.ip, self._w,
                                self._iw, sc.cmd))  # fmt: skip
@@ -228,6 +240,20 @@ class MissionStepper:
         Rg = self._w[ip[WS + W_RG] : ip[WS + W_RG] + 9].reshape(3, 3)
         log_control(md, st, sc, p.fp, p.ip, self._w, self._row, t, sigma, g, Rg)
         return self._result(t, bool(singular), "singular")
+
+    def _hqp_solve(self, singular: bool) -> int:
+        """The compiled "hqp" solve (:func:`.hqp.hqp_solve_phase`): a QP DAQP failed on is a
+        warning, a point outside the box a :class:`~uvms.errors.ControlError`, as with the
+        NumPy reference."""
+        hw, p, sc = self._hw, self._packed, self._records.sc
+        hw.failed[0] = 0
+        status = int(hqp_solve_phase(sc, singular, p.fp, p.ip, self._w, self._iw, hw, self.k))
+        where = f" ({int(hw.counts[1]) - 1} levels, {int(hw.counts[0])} rows, n = {self._dof})"
+        if status == OUT_OF_BOX:
+            raise ControlError(out_of_box_text(float(hw.excess[0]), where))
+        if hw.failed[0]:
+            warn_unsolved(unsolved_text(int(hw.failed[2]), hw.failed_flags, where))
+        return status
 
     def _result(self, t: float, singular: bool, status: str) -> Command:
         lay, row, sc = self.layout, self._row, self._records.sc

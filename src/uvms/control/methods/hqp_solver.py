@@ -56,6 +56,7 @@ __all__ = [
     "SAME_TOL",
     "RowsSolution",
     "exit_flags_text",
+    "out_of_box_text",
     "solve_rows",
     "warn_unsolved",
 ]
@@ -346,6 +347,14 @@ def _least_norm(
     return S.z0 + S.Z @ y, its, 1
 
 
+def out_of_box_text(excess: float, where: str) -> str:
+    """The error's text when the least-norm point is outside the hard bounds by ``excess``
+    beyond :data:`BOUND_TOL` (``where``: the problem's size)."""
+    return (
+        f"hqp: DAQP's point is outside the hard bounds by {excess:.3g} beyond the tolerance{where}"
+    )
+
+
 def _check_box(zeta: FloatArray, box: tuple[FloatArray, FloatArray], where: str) -> None:
     lo, up = box
     scale = np.maximum(
@@ -353,10 +362,7 @@ def _check_box(zeta: FloatArray, box: tuple[FloatArray, FloatArray], where: str)
     )
     worst = float(np.max(np.maximum(lo - zeta, zeta - up) - BOUND_TOL * np.maximum(1.0, scale)))
     if worst > 0.0:
-        raise ControlError(
-            f"hqp: DAQP's point is outside the hard bounds by {worst:.3g} beyond the "
-            f"tolerance{where}"
-        )
+        raise ControlError(out_of_box_text(worst, where))
 
 
 def solve_rows(
