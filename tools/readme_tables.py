@@ -111,7 +111,7 @@ def compare_results(name: str = "paper-grasp") -> dict[str, Any]:
     from uvms.control.priority import METHODS
 
     mission = load_mission(name)
-    with warnings.catch_warnings():  # "hqp" runs on the reference, and says so
+    with warnings.catch_warnings():  # the runs' warnings are not the table's
         warnings.simplefilter("ignore")
         return {method: simulate(mission, method=method) for method in METHODS}
 

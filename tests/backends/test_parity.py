@@ -260,16 +260,16 @@ def test_hqp_feeds_daqp_the_same_rows_on_both_backends(
         return run(W, cinv_t, A, bl, bu, breaks, *a, **k)
 
     def compiled_rows(ctrl: Controller) -> tuple[np.ndarray, ...] | None:
-        c = ctrl._compiled
-        rows, nb = int(c._counts[0]), int(c._counts[1])
-        total = int(c._breaks[nb - 1]) if nb else 0
+        hw = ctrl._compiled._hw
+        rows, nb = int(hw.counts[0]), int(hw.counts[1])
+        total = int(hw.breaks[nb - 1]) if nb else 0
         if nb <= 1:
             return None
         return (
-            c._A[:rows].copy(),
-            c._bl[:total].copy(),
-            c._bu[:total].copy(),
-            c._breaks[:nb].copy(),
+            hw.A[:rows].copy(),
+            hw.bl[:total].copy(),
+            hw.bu[:total].copy(),
+            hw.breaks[:nb].astype(np.int32),
         )
 
     monkeypatch.setattr(hqp_module, "solve_rows", spy)
@@ -320,6 +320,14 @@ def test_hqp_feeds_daqp_the_same_rows_on_both_backends(
                 for a, b in zip(ref.last_activations, fast.last_activations, strict=True):
                     np.testing.assert_allclose(b, a, rtol=0, atol=STEP_TOL)
     assert compared >= 60
+
+
+def test_hqp_runs_alike_on_both_backends_on_paper_grasp_limits() -> None:
+    """The whole bundled mission under "hqp" (25 s; joint, altitude and pitch limits active,
+    the velocity box binding): the compiled loop (closed-form levels where they are exact,
+    its own factorisations, DAQP's C code) against the NumPy loop (DAQP's Python binding on
+    every QP): logs to LOG_TOL (2.7e-10 measured), summaries equal."""
+    assert_runs_agree(uvms.load_mission("paper-grasp-limits").with_method("hqp"))
 
 
 def test_hqp_steps_alike_on_both_backends_on_a_mission() -> None:

@@ -13,6 +13,7 @@ import pytest
 
 from tests.control import hqp_oracle as oracle
 from uvms.backends.numba import daqp_c
+from uvms.backends.numba.hqp_linalg import scratch
 from uvms.backends.numba.hqp_solve import HQP_OK, attempt_settings, hqp_solve_compiled
 from uvms.control.methods.hqp import ZERO_ROW_TOL, HqpLevel, hqp_solve, weight_matrix
 from uvms.control.methods.hqp_solver import DAQP_INF
@@ -127,7 +128,7 @@ def test_the_compiled_hierarchy_is_the_reference_on_the_oracle_stacks(name: str,
         flags, info = np.zeros(2 * len(tols), dtype=np.int64), np.zeros(3, dtype=np.int64)
         status = hqp_solve_compiled(
             Wm, cinv_t, A, bl, bu, breaks, len(breaks), A.shape[0], box is not None, reg,
-            settings, tols, zeta, flags, info,
+            settings, tols, zeta, flags, info, *scratch(*A.shape[::-1]),
         )  # fmt: skip
         assert status == HQP_OK, (status, flags)
         gap = float(np.sqrt((zeta - ref) @ Wm @ (zeta - ref)))
@@ -152,7 +153,55 @@ def test_rows_in_a_longer_buffer_give_the_same_answer() -> None:
             flags, info = np.zeros(2 * len(tols), dtype=np.int64), np.zeros(3, dtype=np.int64)
             hqp_solve_compiled(
                 Wm, cinv_t, A2, bl2, bu2, breaks, len(breaks), A.shape[0], box is not None, 0.0,
-                settings, tols, zeta, flags, info,
+                settings, tols, zeta, flags, info, *scratch(A.shape[1], A.shape[0] + extra),
             )  # fmt: skip
             out.append(zeta)
         np.testing.assert_array_equal(out[0], out[1])
+
+
+def _compiled(stack, box, W, reg):
+    """The compiled solve of a stack: ``(zeta, info)``."""
+    settings, tols = attempt_settings()
+    Wm, cinv_t = weight_matrix(W, W.shape[0])
+    A, bl, bu, breaks = _packed(stack, box, W)
+    zeta = np.full(W.shape[0], np.nan)
+    flags, info = np.zeros(2 * len(tols), dtype=np.int64), np.zeros(3, dtype=np.int64)
+    hqp_solve_compiled(
+        Wm, cinv_t, A, bl, bu, breaks, len(breaks), A.shape[0], box is not None, reg,
+        settings, tols, zeta, flags, info, *scratch(*A.shape[::-1]),
+    )  # fmt: skip
+    return zeta, info
+
+
+@pytest.mark.parametrize("reg", [0.0, 0.05])
+def test_levels_with_a_closed_form_optimum_call_no_qp_and_keep_the_reference(reg) -> None:
+    """Consistent equality levels (full rank, 7 rows in 9 unknowns), an inequality level that
+    holds at the start, and (``reg = 0``) one violated at its point whose row a lower
+    equality level sets inside its interval, under a box that does not bind: every QP has its
+    optimum in closed form (hqp_solve's module docstring), DAQP is not called, and zeta is the
+    NumPy reference's (DAQP on every QP) to TOL. A box that binds makes DAQP solve again."""
+    rng = np.random.default_rng(3)
+    n = 9
+    W = np.diag(rng.uniform(0.5, 2.0, n))
+    wide = (np.full(n, -1e3), np.full(n, 1e3))
+    tight = (np.full(n, -0.05), np.full(n, 0.05))
+    for _ in range(20):
+        eq = [(J, b, b) for J in (rng.normal(size=(k, n)) for k in (3, 2)) for b in
+              [rng.normal(size=J.shape[0])]]  # fmt: skip
+        J_v = rng.normal(size=(1, n))
+        last = np.vstack([J_v, rng.normal(size=(1, n))])
+        b_last = np.array([55.0, rng.normal()])
+        stack = [
+            eq[0],
+            (rng.normal(size=(1, n)), np.array([-1e3]), np.array([1e3])),  # holds at zeta = 0
+            eq[1],
+            *([(J_v, np.array([50.0]), np.array([60.0]))] if reg == 0.0 else []),  # violated
+            (last, b_last, b_last),
+        ]
+        for box, qps in ((wide, 0), (tight, None)):
+            levels = [HqpLevel(J, lo, up) for J, lo, up in stack if box is wide or J is not last]
+            ref = hqp_solve(levels, box, W, regularization=reg)
+            zeta, info = _compiled([(lv.J, lv.lower, lv.upper) for lv in levels], box, W, reg)
+            assert info[0] == HQP_OK and (info[2] == 0 if qps == 0 else info[2] > 0), info
+            gap = float(np.sqrt((zeta - ref) @ W @ (zeta - ref)))
+            assert gap <= TOL * (1.0 + float(np.sqrt(ref @ W @ ref)))

@@ -17,18 +17,17 @@ Measures, for each priority method (paper, augmented, classical, icat, hqp):
   step activation) and with ``transition_s = TRANSITION_S`` on every task assigned during the
   run.
 
-"hqp" has no compiled mission loop yet (its compiled step exists, the loop does not call it;
-the NumPy loop takes 40-100 s a run of paper-grasp-limits here, one QP per level): it runs the
-missions and a subsample of the campaign (the first ``--hqp-runs`` draws, default 20), or,
-with ``--hqp-update N``, the first N draws of the campaign already in the JSON, and with
-``--hqp-missions`` the bundled missions, in ``--jobs`` processes. The other methods run compiled
-(numba). Results go to ``docs/data/limits.json``; the markdown tables in docs/control.md,
-between the markers, are rendered from that JSON.
+Every method runs on the compiled backend ("hqp" too: its compiled loop calls DAQP's C code,
+about 0.1-0.3 s a run of paper-grasp-limits here). ``--hqp-runs`` (default 20) limits "hqp" to
+the first draws of the campaign; ``--hqp-update N`` re-measures only "hqp" on the first N
+draws of the campaign already in the JSON, and ``--hqp-missions`` only its bundled missions'
+rows, in ``--jobs`` processes. Results go to ``docs/data/limits.json``; the markdown tables in
+docs/control.md, between the markers, are rendered from that JSON.
 
 Usage::
 
     nice -n 10 python tools/limits/measure.py --runs 500 --seed 0   # measure, write JSON + doc
-    nice -n 19 python tools/limits/measure.py --hqp-update 500 --jobs 2
+    nice -n 10 python tools/limits/measure.py --hqp-update 500 --jobs 2
         # re-measure only "hqp" on the first 500 draws of the JSON's campaign (same seed, same
         # draws), in 2 processes, and merge it into the JSON + doc
     nice -n 10 python tools/limits/measure.py --hqp-missions --jobs 2
@@ -127,8 +126,7 @@ def simulate(data: dict[str, Any], method: str) -> Any:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UvmsWarning)
         mission = uvms.mission_from_dict(data)
-        backend = "numpy" if method == "hqp" else "numba"
-        return uvms.simulate(mission, method=method, backend=backend)
+        return uvms.simulate(mission, method=method, backend="numba")
 
 
 def error_norms(result: Any, task: str) -> np.ndarray:
@@ -262,7 +260,7 @@ def update_hqp(data: dict[str, Any], hqp_runs: int, jobs: int) -> dict[str, Any]
     out["campaign"]["hqp_runs"] = hqp_runs
     out["campaign"]["methods"]["hqp"] = aggregate(records)
     out["hqp_update"] = {
-        "command": f"nice -n 19 python tools/limits/measure.py --hqp-update {hqp_runs} "
+        "command": f"nice -n 10 python tools/limits/measure.py --hqp-update {hqp_runs} "
         f"--jobs {jobs}",
         "date": datetime.date.today().isoformat(),
         "wall_time_s": round(time.perf_counter() - start, 1),

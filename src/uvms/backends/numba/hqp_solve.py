@@ -8,6 +8,21 @@ pivoting, the least-norm QP, the box check and clip. The reference factors with 
 twin with its own loops, so the two bases ``Z`` may differ by a rotation of the null space;
 the solutions are basis-free (checked to 1e-9 on the oracle's stacks).
 
+Where a QP's optimum is known in closed form, DAQP is not called (the reference calls it on
+every QP; the two agree to round-off, tests/control/test_hqp_compiled.py and the mission
+parity tests):
+
+- a level whose live rows all hold at ``z0`` (``y = 0``: zero cost; the constraints admit
+  ``y = 0`` by construction): inactive inequality tasks, and an equality task already met;
+- ``lambda = 0``: the least-norm ``y`` (:func:`.hqp_linalg.least_norm_solution`) that meets
+  the level's equality rows and puts each violated inequality row on its nearest bound, if its
+  rows have full rank and it meets the level's other rows and the constraints (zero cost);
+- ``lambda > 0``: the ridge point of the equality rows (:func:`.hqp_linalg.ridge_solution`),
+  if it meets the inequality rows and the constraints (the cost's lower bound);
+- the least-norm QP's unconstrained minimiser ``y = -Z^T W z0``, if it meets the constraints.
+
+Otherwise (a constraint binds, or a row conflicts with the levels above) DAQP solves the QP.
+
 :func:`hqp_solve_compiled` takes plain arrays (the packed rows of
 :func:`uvms.backends.numba.hqp.hqp_stack_kernel`) so that a compiled loop can call it.
 """
@@ -18,16 +33,18 @@ import numpy as np
 
 from uvms.backends.numba._jit import jit
 from uvms.backends.numba.daqp_c import daqp_qp, settings_buffer
-from uvms.control.methods.hqp_solver import (
-    BOUND_TOL,
-    DAQP_ATTEMPTS,
-    DAQP_INF,
-    DEAD_TOL,
-    FIX_TOL,
-    PARALLEL_TOL,
-    RANK_TOL,
-    SAME_TOL,
+from uvms.backends.numba.hqp_linalg import (
+    carve,
+    constraints,
+    feasible,
+    least_norm_solution,
+    merge_parallel,
+    null_space_qr,
+    project_rows,
+    ridge_solution,
+    row_norms,
 )
+from uvms.control.methods.hqp_solver import BOUND_TOL, DAQP_ATTEMPTS, DAQP_INF, FIX_TOL
 
 __all__ = [
     "HQP_BAD_BOX",
@@ -55,14 +72,6 @@ def attempt_settings(iter_limit: int = 10_000) -> tuple[np.ndarray, np.ndarray]:
 
 
 @jit
-def _norm(x):  # type: ignore[no-untyped-def]
-    s = 0.0
-    for v in x:
-        s += v * v
-    return np.sqrt(s)
-
-
-@jit
 def _dot(A, i, x):  # type: ignore[no-untyped-def]
     """``A[i] @ x`` for a row of a 2-D array."""
     v = 0.0
@@ -80,96 +89,12 @@ def _add_step(zeta, Z, r, x):  # type: ignore[no-untyped-def]
 
 
 @jit
-def _constraints(A, carried, glo, gup, norms, Z, r, z0, has_box, blo, bup, box_norms):  # type: ignore[no-untyped-def]
-    """The box rows then the carried rows on ``y``, the live ones, widened to admit ``y = 0``:
-    ``(rows, lo, up, c, nbox)`` (the rows are the first ``len(carried)`` of ``A``, a buffer
-    that may be longer)."""
-    m, n = carried.shape[0], Z.shape[0]
-    rows = np.empty((m + n, r))
-    lo = np.empty(m + n)
-    up = np.empty(m + n)
-    c = 0
-    nbox = 0
-    for i in range((n if has_box else 0) + m):
-        if has_box and i < n:
-            for t in range(r):
-                rows[c, t] = Z[i, t]
-            lo_i, up_i, ref = blo[i] - z0[i], bup[i] - z0[i], box_norms[i]
-        else:
-            g = i - n if has_box else i
-            if not carried[g]:
-                continue
-            at = _dot(A, g, z0)
-            for t in range(r):
-                v = 0.0
-                for j in range(n):
-                    v += A[g, j] * Z[j, t]
-                rows[c, t] = v
-            lo_i, up_i, ref = glo[g] - at, gup[g] - at, norms[g]
-        if _norm(rows[c, :r]) > DEAD_TOL * ref:
-            lo[c] = min(lo_i, 0.0)
-            up[c] = max(up_i, 0.0)
-            c += 1
-            if has_box and i < n:
-                nbox += 1
-    return rows, lo, up, c, nbox
-
-
-@jit
-def _merge_parallel(rows, lo, up, c, nbox, r):  # type: ignore[no-untyped-def]
-    """:func:`uvms.control.methods.hqp_solver._merge_parallel` (first ``c`` rows, the first
-    ``nbox`` of them the box's)."""
-    if c < 2:
-        return rows[:c, :r].copy(), lo[:c].copy(), up[:c].copy()
-    U = np.empty((c, r))
-    lo_u = np.empty(c)
-    up_u = np.empty(c)
-    for i in range(c):
-        nrm = _norm(rows[i, :r])
-        for t in range(r):
-            U[i, t] = rows[i, t] / nrm
-        lo_u[i] = lo[i] / nrm
-        up_u[i] = up[i] / nrm
-    taken = np.zeros(c, dtype=np.bool_)
-    keep = np.empty(c, dtype=np.int64)
-    nk = 0
-    for i in range(c):
-        if taken[i]:
-            continue
-        best_lo, best_up = -np.inf, np.inf
-        for j in range(c):
-            if taken[j]:
-                continue
-            g = 0.0
-            for t in range(r):
-                g += U[i, t] * U[j, t]
-            if abs(g) < 1.0 - (SAME_TOL if j < nbox and j != i else PARALLEL_TOL):
-                continue
-            taken[j] = True
-            lj, uj = (lo_u[j], up_u[j]) if g > 0.0 else (-up_u[j], -lo_u[j])
-            best_lo = max(best_lo, lj)
-            best_up = min(best_up, uj)
-        lo_u[i] = max(best_lo, -DAQP_INF)
-        up_u[i] = min(best_up, DAQP_INF)
-        keep[nk] = i
-        nk += 1
-    out = np.empty((nk, r))
-    olo = np.empty(nk)
-    oup = np.empty(nk)
-    for k in range(nk):
-        out[k] = U[keep[k]]
-        olo[k] = lo_u[keep[k]]
-        oup[k] = up_u[keep[k]]
-    return out, olo, oup
-
-
-@jit
-def _qp(H, f, top, top_lo, top_up, cons, clo, cup, settings, flags):  # type: ignore[no-untyped-def]
-    """DAQP on ``min 1/2 x'Hx + f'x`` under ``[top; [cons, 0]]`` with each attempt's settings
-    in turn; returns ``(x, attempt, iterations)``, attempt -1 when every one failed (their
-    flags in ``flags``)."""
+def _qp(H, f, top, top_lo, top_up, cons, clo, cup, c, r, settings, flags):  # type: ignore[no-untyped-def]
+    """DAQP on ``min 1/2 x'Hx + f'x`` under ``[top; [cons[:c, :r], 0]]`` with each attempt's
+    settings in turn; returns ``(x, attempt, iterations)``, attempt -1 when every one failed
+    (their flags in ``flags``)."""
     nx = H.shape[0]
-    pt, c = top.shape[0], cons.shape[0]
+    pt = top.shape[0]
     M = np.zeros((pt + c, nx))
     bl = np.empty(pt + c)
     bu = np.empty(pt + c)
@@ -178,7 +103,7 @@ def _qp(H, f, top, top_lo, top_up, cons, clo, cup, settings, flags):  # type: ig
         bl[i] = max(top_lo[i], -DAQP_INF)
         bu[i] = min(top_up[i], DAQP_INF)
     for i in range(c):
-        for t in range(cons.shape[1]):
+        for t in range(r):
             M[pt + i, t] = cons[i, t]
         bl[pt + i] = max(clo[i], -DAQP_INF)
         bu[pt + i] = min(cup[i], DAQP_INF)
@@ -186,9 +111,10 @@ def _qp(H, f, top, top_lo, top_up, cons, clo, cup, settings, flags):  # type: ig
     lam = np.zeros(max(pt + c, 1))
     prob = np.zeros(80, dtype=np.uint8)
     res = np.zeros(64, dtype=np.uint8)
+    sense = np.zeros(pt + c, dtype=np.int32)
     total = 0
     for k in range(settings.shape[0]):
-        sense = np.zeros(pt + c, dtype=np.int32)
+        sense[:] = 0
         flag, its = daqp_qp(H, f, M, bu, bl, sense, settings[k], x, lam, prob, res)
         flags[k] = flag
         total += its
@@ -198,166 +124,200 @@ def _qp(H, f, top, top_lo, top_up, cons, clo, cup, settings, flags):  # type: ig
 
 
 @jit
-def _pivoted_qr_null(F, q, r):  # type: ignore[no-untyped-def]
-    """The orthonormal complement of the span of the rows ``F[:q, :r]``: ``(Q (r, r), rank)``,
-    ``Q[:, rank:]`` the null space (Householder QR of ``F^T`` with column pivoting; rank =
-    pivots above RANK_TOL)."""
-    R = np.empty((r, q))
-    for i in range(r):
-        for j in range(q):
-            R[i, j] = F[j, i]
-    Q = np.eye(r)
-    v = np.empty(r)
-    rank = 0
-    for k in range(min(r, q)):
-        best, jb = -1.0, k
-        for j in range(k, q):
-            s = _norm(R[k:, j])
-            if s > best:
-                best, jb = s, j
-        if jb != k:
-            for i in range(r):
-                R[i, k], R[i, jb] = R[i, jb], R[i, k]
-        alpha = _norm(R[k:, k])
-        if alpha <= RANK_TOL:
-            break
-        rank += 1
-        if R[k, k] > 0.0:
-            alpha = -alpha
-        for i in range(k, r):
-            v[i] = R[i, k]
-        v[k] -= alpha
-        vn = _norm(v[k:r])
-        if vn == 0.0:
-            continue
-        for i in range(k, r):
-            v[i] /= vn
-        for j in range(k, q):
-            d = 0.0
-            for i in range(k, r):
-                d += v[i] * R[i, j]
-            for i in range(k, r):
-                R[i, j] -= 2.0 * d * v[i]
-        for i in range(r):
-            d = 0.0
-            for t in range(k, r):
-                d += Q[i, t] * v[t]
-            for t in range(k, r):
-                Q[i, t] -= 2.0 * d * v[t]
-    return Q, rank
+def _direct(p, r, reg, c, S):  # type: ignore[no-untyped-def]
+    """A level's optimum without DAQP where one is known in closed form (module docstring):
+    True with the point in ``S.y``, or False (then DAQP solves the level). ``p`` live rows
+    (``S.PL``, ``S.tlo``, ``S.tup``, ``S.nrm``), ``c`` merged constraints (``S.cons``).
+
+    ``reg == 0``: the least-norm ``y`` that meets the equality rows and puts each violated
+    inequality row on its nearest bound; ``reg > 0``: the ridge point of the equality rows.
+    Either is the level's optimum when it meets every other row and the constraints (its cost
+    is then the lower bound: zero, or the equality rows' unconstrained optimum)."""
+    tlo, tup = S.tlo, S.tup
+    q = 0
+    for i in range(p):
+        eq = tlo[i] == tup[i]
+        S.target[i] = 1 if eq or (reg == 0.0 and not (tlo[i] <= 0.0 <= tup[i])) else 0
+        if S.target[i] != 0:
+            for t in range(r):
+                S.T[q, t] = S.PL[i, t]
+            S.bt[q] = tlo[i] if (eq or tlo[i] > 0.0) else tup[i]
+            S.nt[q] = S.nrm[i]
+            q += 1
+    if q == 0:
+        return False
+    if reg == 0.0:
+        if not least_norm_solution(S.T, S.bt, q, r, S.R, S.Q, S.v, S.y):
+            return False
+    else:
+        ridge_solution(S.T, S.bt, S.nt, q, r, reg, S.G, S.y)
+    for i in range(p):
+        if S.target[i] == 0:
+            v_i = 0.0
+            for t in range(r):
+                v_i += S.PL[i, t] * S.y[t]
+            if not (tlo[i] <= v_i <= tup[i]):
+                return False
+    return feasible(S.cons, S.clo, S.cup, c, r, S.y)
 
 
 @jit
-def _level(A, lo_all, up_all, norms, a, b, Z, r, z0, cons, clo, cup, settings, flags, reg):  # type: ignore[no-untyped-def]
-    """Level QP on rows ``a..b``: ``(zeta, live (b - a,), attempt, iterations)``, attempt -2
-    when no QP was needed."""
-    n = Z.shape[0]
-    mk = b - a
-    P = np.empty((mk, r))
-    live = np.zeros(mk, dtype=np.bool_)
-    p = 0
-    for i in range(mk):
-        for t in range(r):
-            v = 0.0
-            for j in range(n):
-                v += A[a + i, j] * Z[j, t]
-            P[i, t] = v
-        if _norm(P[i, :r]) > DEAD_TOL * norms[a + i]:
-            live[i] = True
-            p += 1
-    zeta = z0.copy()
-    if r == 0 or p == 0:
-        return zeta, live, -2, 0
+def _level_qp(p, r, c, reg, S, settings, flags):  # type: ignore[no-untyped-def]
+    """DAQP on the level's QP in ``(y, s)`` (``p`` live rows, ``c`` merged constraints):
+    ``(x, attempt, iterations)`` as :func:`_qp`."""
     top = np.zeros((p, r + p))
-    tlo = np.empty(p)
-    tup = np.empty(p)
-    k = 0
-    for i in range(mk):
-        if not live[i]:
-            continue
-        at = _dot(A, a + i, z0)
+    for k in range(p):
         for t in range(r):
-            top[k, t] = P[i, t]
-        top[k, r + k] = -norms[a + i]
-        tlo[k] = lo_all[a + i] - at
-        tup[k] = up_all[a + i] - at
-        k += 1
+            top[k, t] = S.PL[k, t]
+        top[k, r + k] = -S.nrm[k]
     H = np.zeros((r + p, r + p))
     for i in range(r):
         H[i, i] = reg * reg
     for i in range(r, r + p):
         H[i, i] = 1.0
-    x, attempt, its = _qp(H, np.zeros(r + p), top, tlo, tup, cons, clo, cup, settings, flags)
-    if attempt >= 0:
-        _add_step(zeta, Z, r, x)
-    return zeta, live, attempt, its
+    return _qp(
+        H, np.zeros(r + p), top, S.tlo[:p], S.tup[:p], S.cons, S.clo, S.cup, c, r, settings,
+        flags,
+    )  # fmt: skip
 
 
 @jit
-def _fix_and_carry(A, lo_all, up_all, norms, a, b, live, zeta, fix_tol, Z, r, carried, glo, gup):  # type: ignore[no-untyped-def]
-    """Classify the level's rows at ``zeta``; returns the new ``(Z, r)``."""
+def _merged_constraints(A, m, Z, r, z0, has_box, blo, bup, S):  # type: ignore[no-untyped-def]
+    """The box and the carried rows on ``y`` at ``z0``, merged (:func:`.hqp_linalg.constraints`,
+    :func:`.hqp_linalg.merge_parallel`) into ``S.cons``, ``S.clo``, ``S.cup``; their count."""
+    c, nbox = constraints(
+        A, m, S.carried, S.glo, S.gup, S.norms, Z, r, z0, has_box, blo, bup, S.box_norms,
+        S.rows, S.rlo, S.rup,
+    )  # fmt: skip
+    return merge_parallel(S.rows, S.rlo, S.rup, c, nbox, r, S.taken, S.cons, S.clo, S.cup)
+
+
+@jit
+def _level(A, m, lo_all, up_all, a, b, Z, r, z0, z, has_box, blo, bup, reg, S, settings, flags):  # type: ignore[no-untyped-def]
+    """Level QP on rows ``a..b`` from ``z0``, its point written to ``z``: ``(attempt,
+    iterations)``, attempt -2 when no QP was needed (the live rows' flags in ``S.live``, their
+    projections in ``S.P``)."""
     n = Z.shape[0]
-    mk = b - a
-    F = np.empty((mk, r))
-    q = 0
-    for i in range(mk):
-        if not live[i]:
+    for j in range(n):
+        z[j] = z0[j]
+    p = project_rows(A, a, b, Z, r, S.P, S.live, S.norms)
+    if r == 0 or p == 0:
+        return -2, 0
+    met = True
+    k = 0
+    for i in range(b - a):
+        if S.live[i] == 0:
             continue
-        y = _dot(A, a + i, zeta)
-        lo, up = lo_all[a + i], up_all[a + i]
+        at = _dot(A, a + i, z0)
+        for t in range(r):
+            S.PL[k, t] = S.P[i, t]
+        S.tlo[k] = lo_all[a + i] - at
+        S.tup[k] = up_all[a + i] - at
+        S.nrm[k] = S.norms[a + i]
+        met = met and S.tlo[k] <= 0.0 <= S.tup[k]
+        k += 1
+    if met:  # y = 0 meets every row: zero cost, the optimum (the constraints admit y = 0)
+        return -2, 0
+    c = _merged_constraints(A, m, Z, r, z0, has_box, blo, bup, S)
+    if _direct(p, r, reg, c, S):
+        _add_step(z, Z, r, S.y)
+        return -2, 0
+    x, attempt, its = _level_qp(p, r, c, reg, S, settings, flags)
+    if attempt >= 0:
+        _add_step(z, Z, r, x)
+    return attempt, its
+
+
+@jit
+def _fix_and_carry(A, lo_all, up_all, a, b, z, fix_tol, Z, Zb, r, S):  # type: ignore[no-untyped-def]
+    """Classify the level's live rows at ``z``: fixed rows' null space into ``Zb``, the
+    others carried; returns ``(r, moved)``, ``moved`` whether the new basis is ``Zb``."""
+    n = Z.shape[0]
+    q = 0
+    for i in range(b - a):
+        if S.live[i] == 0:
+            continue
+        g = a + i
+        y = _dot(A, g, z)
+        lo, up = lo_all[g], up_all[g]
         viol = max(0.0, max(lo - y, y - up))
-        if lo == up or viol > fix_tol * (norms[a + i] + abs(y)):
+        if lo == up or viol > fix_tol * (S.norms[g] + abs(y)):
             for t in range(r):
-                v = 0.0
-                for j in range(n):
-                    v += A[a + i, j] * Z[j, t]
-                F[q, t] = v / norms[a + i]
+                S.F[q, t] = S.P[i, t] / S.norms[g]
             q += 1
         else:
-            carried[a + i] = True
-            glo[a + i] = min(lo, y)
-            gup[a + i] = max(up, y)
+            S.carried[g] = 1
+            S.glo[g] = min(lo, y)
+            S.gup[g] = max(up, y)
     if q == 0 or r == 0:
-        return Z, r
-    Q, rank = _pivoted_qr_null(F, q, r)
-    Znew = np.zeros((n, n))
+        return r, False
+    rank = null_space_qr(S.F, q, r, S.R, S.Q, S.v)
     for j in range(n):
         for t in range(r - rank):
             v = 0.0
             for s in range(r):
-                v += Z[j, s] * Q[s, rank + t]
-            Znew[j, t] = v
-    return Znew, r - rank
+                v += Z[j, s] * S.Q[s, rank + t]
+            Zb[j, t] = v
+    return r - rank, True
 
 
 @jit
-def _least_norm(W, Z, r, z0, cons, clo, cup, settings, flags):  # type: ignore[no-untyped-def]
-    """``(zeta, attempt, iterations)`` of the least-norm QP (attempt -2: no QP needed)."""
+def _least_norm(W, A, m, Z, r, z0, z, has_box, blo, bup, S, settings, flags):  # type: ignore[no-untyped-def]
+    """The least-norm QP from ``z0``, its point in ``z``: ``(attempt, iterations)`` (attempt
+    -2: no QP needed)."""
     n = Z.shape[0]
-    zeta = z0.copy()
+    for j in range(n):
+        z[j] = z0[j]
     if r == 0:
-        return zeta, -2, 0
-    Wz = W @ z0
-    f = np.empty(r)
+        return -2, 0
+    for i in range(n):
+        S.Wz[i] = _dot(W, i, z0)
     for t in range(r):
         v = 0.0
         for j in range(n):
-            v += Z[j, t] * Wz[j]
-        f[t] = v
-    if cons.shape[0] == 0:
-        _add_step(zeta, Z, r, -f)
-        return zeta, -2, 0
+            v += Z[j, t] * S.Wz[j]
+        S.f[t] = v
+        S.y[t] = -v  # the unconstrained minimiser: the optimum when it meets the constraints
+    c = _merged_constraints(A, m, Z, r, z0, has_box, blo, bup, S)
+    if feasible(S.cons, S.clo, S.cup, c, r, S.y):
+        _add_step(z, Z, r, S.y)
+        return -2, 0
     x, attempt, its = _qp(
-        np.eye(r), f, np.zeros((0, r)), np.zeros(0), np.zeros(0), cons, clo, cup, settings, flags
-    )
+        np.eye(r), S.f[:r].copy(), np.zeros((0, r)), S.f[:0], S.f[:0], S.cons, S.clo, S.cup, c,
+        r, settings, flags,
+    )  # fmt: skip
     if attempt >= 0:
-        _add_step(zeta, Z, r, x)
-    return zeta, attempt, its
+        _add_step(z, Z, r, x)
+    return attempt, its
+
+
+@jit
+def _start(W, cinv_t, A, bl, m, has_box, bu, S):  # type: ignore[no-untyped-def]
+    """The solve's start: the W-norms of the rows and the box, ``Z = C^{-T}``, ``z0`` the
+    box's point nearest 0 (or 0), nothing carried."""
+    n = W.shape[0]
+    diag = True
+    for i in range(n):
+        for j in range(n):
+            S.Z[i, j] = cinv_t[i, j]
+            if i != j and cinv_t[i, j] != 0.0:
+                diag = False
+    row_norms(A, m, cinv_t, diag, S.norms)
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += cinv_t[i, j] * cinv_t[i, j]
+        S.box_norms[i] = np.sqrt(s)
+        S.z0[i] = min(max(0.0, bl[i]), bu[i]) if has_box else 0.0
+    for g in range(m):
+        S.carried[g] = 0
+        S.glo[g] = 0.0
+        S.gup[g] = 0.0
 
 
 @jit
 def hqp_solve_compiled(  # type: ignore[no-untyped-def]
-    W, cinv_t, A, bl, bu, breaks, nb, m, has_box, reg, settings, tols, zeta, flags, info
+    W, cinv_t, A, bl, bu, breaks, nb, m, has_box, reg, settings, tols, zeta, flags, info, fs, js
 ):
     """The strict hierarchy of stacked rows (the twin of ``solve_rows``), written to ``zeta``.
 
@@ -365,19 +325,21 @@ def hqp_solve_compiled(  # type: ignore[no-untyped-def]
         W, cinv_t: (n, n) the least-norm metric and its ``C^{-T}`` (``W = C C^T``).
         A: (>= m, n) the rows, stacked (:func:`uvms.backends.numba.hqp.hqp_stack_kernel`).
         bl, bu: the bounds, the box's ``n`` first if ``has_box``, then the rows'.
-        breaks: int32 ``[ms, end of level 1, ...]``, its first ``nb`` entries used.
+        breaks: ``[ms, end of level 1, ...]``, its first ``nb`` entries used.
         m: the number of rows.
         reg: the ``regularization`` ``lambda >= 0`` of every level (0: exact).
         settings, tols: :func:`attempt_settings`.
         zeta: (n,) output, inside the box exactly.
         flags: (2k,) int output: DAQP's exit flags of the tries of the last QP, then those of
             the first QP that failed with every setting.
-        info: (3,) int output: status, DAQP iterations, QPs. The status: :data:`HQP_OK`;
-            ``k > 0``: DAQP failed on level ``k`` with every setting, and that level kept the
-            point of the levels above (the first such QP; the solve went on);
+        info: (3,) int output: status, DAQP iterations, QPs DAQP solved. The status:
+            :data:`HQP_OK`; ``k > 0``: DAQP failed on level ``k`` with every setting, and that
+            level kept the point of the levels above (the first such QP; the solve went on);
             :data:`HQP_LEAST_NORM_FAILED`: the same for the least-norm QP (zeta is the last
             level's point); :data:`HQP_BAD_BOX`: the point left the box (zeta holds it, not
             clipped where it is outside).
+        fs, js: float and int64 scratch of at least :func:`.hqp_linalg.scratch_sizes`
+            (:func:`.hqp_linalg.scratch`).
 
     Returns:
         The status (as ``info[0]``).
@@ -386,61 +348,29 @@ def hqp_solve_compiled(  # type: ignore[no-untyped-def]
     ms = breaks[0]
     lo_all = bl[ms : ms + m]
     up_all = bu[ms : ms + m]
-    norms = np.empty(m)
-    for i in range(m):
-        norms[i] = _norm(A[i] @ cinv_t)
-    box_norms = np.empty(n)
-    for i in range(n):
-        box_norms[i] = _norm(cinv_t[i])
-    Z = cinv_t.copy()
-    r = n
-    z0 = np.zeros(n)
     blo, bup = bl[:n], bu[:n]
-    if has_box:
-        for j in range(n):
-            z0[j] = min(max(0.0, blo[j]), bup[j])
-    carried = np.zeros(m, dtype=np.bool_)
-    glo = np.zeros(m)
-    gup = np.zeros(m)
+    S = carve(fs, js, n, m)
+    _start(W, cinv_t, A, bl, m, has_box, bu, S)
+    Z, Zb, z0, z = S.Z, S.Zb, S.z0, S.z
+    r = n
     info[0], info[1], info[2] = HQP_OK, 0, 0
     for k in range(1, nb):
         a, b = breaks[k - 1] - ms, breaks[k] - ms
-        rows, clo, cup, c, nbox = _constraints(
-            A, carried, glo, gup, norms, Z, r, z0, has_box, blo, bup, box_norms
-        )
-        cons, mlo, mup = _merge_parallel(rows, clo, cup, c, nbox, r)
-        z, live, attempt, its = _level(
-            A, lo_all, up_all, norms, a, b, Z, r, z0, cons, mlo, mup, settings, flags, reg
+        attempt, its = _level(
+            A, m, lo_all, up_all, a, b, Z, r, z0, z, has_box, blo, bup, reg, S, settings, flags
         )
         info[1] += its
         if attempt == -1:  # the level keeps the point of the levels above
             _failed(info, flags, k)
-        tol = 0.0
+        tol = 0.0  # a level solved without DAQP meets its rows to round-off: FIX_TOL
         if attempt >= 0:
             info[2] += 1
             tol = tols[attempt]
-        Z, r = _fix_and_carry(
-            A,
-            lo_all,
-            up_all,
-            norms,
-            a,
-            b,
-            live,
-            z,
-            max(FIX_TOL, 10.0 * tol),
-            Z,
-            r,
-            carried,
-            glo,
-            gup,
-        )
-        z0 = z
-    rows, clo, cup, c, nbox = _constraints(
-        A, carried, glo, gup, norms, Z, r, z0, has_box, blo, bup, box_norms
-    )
-    cons, mlo, mup = _merge_parallel(rows, clo, cup, c, nbox, r)
-    z, attempt, its = _least_norm(W, Z, r, z0, cons, mlo, mup, settings, flags)
+        r, moved = _fix_and_carry(A, lo_all, up_all, a, b, z, max(FIX_TOL, 10.0 * tol), Z, Zb, r, S)
+        if moved:
+            Z, Zb = Zb, Z
+        z0, z = z, z0
+    attempt, its = _least_norm(W, A, m, Z, r, z0, z, has_box, blo, bup, S, settings, flags)
     info[1] += its
     if attempt == -1:  # zeta stays the last level's point
         _failed(info, flags, HQP_LEAST_NORM_FAILED)
