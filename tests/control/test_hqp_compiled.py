@@ -128,7 +128,7 @@ def test_the_compiled_hierarchy_is_the_reference_on_the_oracle_stacks(name: str,
         flags, info = np.zeros(2 * len(tols), dtype=np.int64), np.zeros(3, dtype=np.int64)
         status = hqp_solve_compiled(
             Wm, cinv_t, A, bl, bu, breaks, len(breaks), A.shape[0], box is not None, reg,
-            settings, tols, zeta, flags, info, *scratch(*A.shape[::-1]),
+            settings, tols, zeta, flags, info, scratch(*A.shape[::-1]),
         )  # fmt: skip
         assert status == HQP_OK, (status, flags)
         gap = float(np.sqrt((zeta - ref) @ Wm @ (zeta - ref)))
@@ -153,7 +153,7 @@ def test_rows_in_a_longer_buffer_give_the_same_answer() -> None:
             flags, info = np.zeros(2 * len(tols), dtype=np.int64), np.zeros(3, dtype=np.int64)
             hqp_solve_compiled(
                 Wm, cinv_t, A2, bl2, bu2, breaks, len(breaks), A.shape[0], box is not None, 0.0,
-                settings, tols, zeta, flags, info, *scratch(A.shape[1], A.shape[0] + extra),
+                settings, tols, zeta, flags, info, scratch(A.shape[1], A.shape[0] + extra),
             )  # fmt: skip
             out.append(zeta)
         np.testing.assert_array_equal(out[0], out[1])
@@ -168,7 +168,7 @@ def _compiled(stack, box, W, reg):
     flags, info = np.zeros(2 * len(tols), dtype=np.int64), np.zeros(3, dtype=np.int64)
     hqp_solve_compiled(
         Wm, cinv_t, A, bl, bu, breaks, len(breaks), A.shape[0], box is not None, reg,
-        settings, tols, zeta, flags, info, *scratch(*A.shape[::-1]),
+        settings, tols, zeta, flags, info, scratch(*A.shape[::-1]),
     )  # fmt: skip
     return zeta, info
 

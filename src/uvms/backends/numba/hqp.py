@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 from uvms.backends.numba._jit import jit
 from uvms.backends.numba.activation import buffer_activation
 from uvms.backends.numba.daqp_c import SETTINGS_WORDS, check_version
-from uvms.backends.numba.hqp_linalg import scratch_sizes
+from uvms.backends.numba.hqp_linalg import SCRATCH_FIELDS, scratch_sizes
 from uvms.backends.numba.hqp_solve import (
     HQP_BAD_BOX,
     HQP_LEAST_NORM_FAILED,
@@ -282,8 +282,7 @@ HqpWork = record(
         Field("failed_flags", "i", ("tries",), "the exit flags of that first failure"),
         Field("failed_size", "i", (2,), "its stack: levels with rows, rows"),
         Field("excess", "f", (1,), "how far the point left the box beyond the tolerance"),
-        Field("fs", "f", ("fs",), "the solve's float scratch (.hqp_solve.scratch_sizes)"),
-        Field("js", "i", ("js",), "the solve's int scratch"),
+        *SCRATCH_FIELDS,
     ),
 )
 
@@ -300,10 +299,8 @@ def hqp_work(packed: Packed, weights: ArrayLike | None, ramp: bool, regularizati
     dof, mt = packed.dof, packed.m_total
     W, cinv_t = weight_matrix(weights, dof)
     settings, tols = attempt_settings()
-    fs, js = scratch_sizes(dof, mt)
     sizes = {
-        "fs": fs,
-        "js": js,
+        **scratch_sizes(dof, mt),
         "dof": dof,
         "rows": max(mt, 1),
         "bounds": dof + mt,
@@ -337,7 +334,7 @@ def hqp_solve_work(hw, has_box):  # type: ignore[no-untyped-def]
     its status (as ``hw.info[0]``), the point in ``hw.zeta``."""
     return hqp_solve_compiled(
         hw.W, hw.cinv_t, hw.A, hw.bl, hw.bu, hw.breaks, hw.counts[1], hw.counts[0], has_box,
-        hw.reg, hw.settings, hw.tols, hw.zeta, hw.flags, hw.info, hw.fs, hw.js,
+        hw.reg, hw.settings, hw.tols, hw.zeta, hw.flags, hw.info, hw,
     )  # fmt: skip
 
 

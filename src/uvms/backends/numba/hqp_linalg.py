@@ -1,7 +1,7 @@
 """The bookkeeping of the compiled strict hierarchy (:mod:`.hqp_solve`), on scratch arrays.
 
 Each function is a step of :func:`uvms.control.methods.hqp_solver.solve_rows` written with
-loops into buffers allocated once (the views of :data:`Scratch`): the rows'
+loops into buffers allocated once (the fields of :data:`HqpScratch`): the rows'
 W-norms, the rows projected on the null space ``Z`` of the levels above and their liveness,
 the constraints of a QP (the box and the carried rows, widened to admit ``y = 0``) and their
 merging into one row per direction, the Householder QR with column pivoting that takes fixed
@@ -13,17 +13,15 @@ function indexes the rows and columns it is told.
 from __future__ import annotations
 
 import math
-from collections import namedtuple
-
-import numpy as np
+from typing import Any
 
 from uvms.backends.numba._jit import jit
-from uvms.backends.numba.views import fview, fview2, iview
+from uvms.backends.numba.records import Field, allocate, record
 from uvms.control.methods.hqp_solver import DAQP_INF, DEAD_TOL, PARALLEL_TOL, RANK_TOL, SAME_TOL
 
 __all__ = [
-    "Scratch",
-    "carve",
+    "SCRATCH_FIELDS",
+    "HqpScratch",
     "constraints",
     "feasible",
     "least_norm_solution",
@@ -37,112 +35,57 @@ __all__ = [
 ]
 
 
-#: The scratch views of one solve (:func:`scratch`): n = 6+n DOF, m rows, c = n + m constraint
-#: rows at most. Floats: the rows' and the box's W-norms, the basis Z and its successor, the
-#: point above and the level's, the carried rows' bounds; a level's projected rows (all, and
-#: the live ones compacted), their bounds and norms; the constraints before and after the
-#: merge; the closed-form points' and the QR's scratch; the least-norm QP's linear term.
-#: Ints: carried and live flags, the merge's and the targets' marks.
-Scratch = namedtuple(
-    "Scratch",
-    [
-        "norms", "box_norms", "Z", "Zb", "z0", "z", "glo", "gup",
-        "P", "PL", "tlo", "tup", "nrm",
-        "rows", "rlo", "rup", "cons", "clo", "cup",
-        "T", "bt", "nt", "R", "Q", "v", "G", "y", "F", "Wz", "f",
-        "carried", "live", "taken", "target",
-    ],
-)  # fmt: skip
+#: The scratch of one solve, as fields (:mod:`.records`): sizes ``dof`` (n), ``rows`` (m, at
+#: least 1) and ``cons`` (n + m, the constraint rows at most). :data:`.hqp.HqpWork` carries
+#: them too, so a mission's solve allocates them once.
+SCRATCH_FIELDS = (
+    Field("norms", "f", ("rows",), "the rows' W-norms ||A_i C^{-T}||"),
+    Field("box_norms", "f", ("dof",), "the box rows' W-norms (the rows of C^{-T})"),
+    Field("Z", "f", ("dof", "dof"), "the W-orthonormal basis of the optimal set (r columns)"),
+    Field("Zb", "f", ("dof", "dof"), "the next basis (Z and Zb swap)"),
+    Field("z0", "f", ("dof",), "the point of the levels above"),
+    Field("z", "f", ("dof",), "the level's point (z0 and z swap)"),
+    Field("carried", "i", ("rows",), "1: the row is carried (an inequality that holds)"),
+    Field("glo", "f", ("rows",), "a carried row's lower bound"),
+    Field("gup", "f", ("rows",), "a carried row's upper bound"),
+    Field("P", "f", ("rows", "dof"), "the level's rows on Z, one per row of the level"),
+    Field("live", "i", ("rows",), "1: the level's row is live (not dead)"),
+    Field("PL", "f", ("rows", "dof"), "the live rows on Z, compacted"),
+    Field("tlo", "f", ("rows",), "their lower bounds less their value at z0"),
+    Field("tup", "f", ("rows",), "their upper bounds less their value at z0"),
+    Field("nrm", "f", ("rows",), "their W-norms"),
+    Field("crows", "f", ("cons", "dof"), "the constraints on y (the box, the carried rows)"),
+    Field("crlo", "f", ("cons",), "their lower bounds, widened to admit y = 0"),
+    Field("crup", "f", ("cons",), "their upper bounds, widened to admit y = 0"),
+    Field("cons", "f", ("cons", "dof"), "the constraints merged, one row per direction"),
+    Field("clo", "f", ("cons",), "their lower bounds"),
+    Field("cup", "f", ("cons",), "their upper bounds"),
+    Field("taken", "i", ("cons",), "the merge's marks"),
+    Field("target", "i", ("rows",), "1: a live row the closed-form point puts on a bound"),
+    Field("T", "f", ("rows", "dof"), "those rows"),
+    Field("bt", "f", ("rows",), "their targets"),
+    Field("nt", "f", ("rows",), "their W-norms"),
+    Field("R", "f", ("dof", "rows"), "the QRs' triangular factor"),
+    Field("Q", "f", ("dof", "dof"), "the QRs' orthogonal factor"),
+    Field("v", "f", ("dof",), "a Householder vector"),
+    Field("G", "f", ("dof", "dof"), "the ridge point's normal matrix"),
+    Field("y", "f", ("dof",), "a closed-form point"),
+    Field("F", "f", ("rows", "dof"), "the level's fixed rows on Z, normalised"),
+    Field("Wz", "f", ("dof",), "W z0"),
+    Field("f", "f", ("dof",), "the least-norm QP's linear term Z^T W z0"),
+)
+HqpScratch = record("HqpScratch", __name__, SCRATCH_FIELDS)
 
 
-def scratch_sizes(n: int, m: int) -> tuple[int, int]:
-    """The float and int scratch (:func:`hqp_solve_compiled`'s ``fs``, ``js``) of a solve of
-    ``m`` rows in ``n`` unknowns (the views of :data:`Scratch`, in :func:`carve`'s order)."""
+def scratch_sizes(n: int, m: int) -> dict[str, int]:
+    """The named sizes of :data:`SCRATCH_FIELDS` for ``m`` rows in ``n`` unknowns."""
     m = max(m, 1)
-    c = n + m
-    floats = 8 * m + 7 * n + 4 * n * n + 5 * m * n + 2 * c * n + 4 * c
-    return floats, 3 * m + c
+    return {"dof": n, "rows": m, "cons": n + m}
 
 
-def scratch(n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """Zeroed ``(fs, js)`` for :func:`hqp_solve_compiled` (:func:`scratch_sizes`)."""
-    nf, ni = scratch_sizes(n, m)
-    return np.zeros(nf), np.zeros(ni, dtype=np.int64)
-
-
-@jit
-def carve(fs, js, n, m):  # type: ignore[no-untyped-def]
-    """The :data:`Scratch` views of ``fs`` and ``js`` (sizes :func:`scratch_sizes`)."""
-    m = max(m, 1)
-    c = n + m
-    o = 0
-    norms = fview(fs, o, m)
-    o += m
-    box_norms = fview(fs, o, n)
-    o += n
-    Z = fview2(fs, o, n, n)
-    o += n * n
-    Zb = fview2(fs, o, n, n)
-    o += n * n
-    z0 = fview(fs, o, n)
-    o += n
-    z = fview(fs, o, n)
-    o += n
-    glo = fview(fs, o, m)
-    o += m
-    gup = fview(fs, o, m)
-    o += m
-    P = fview2(fs, o, m, n)
-    o += m * n
-    PL = fview2(fs, o, m, n)
-    o += m * n
-    tlo = fview(fs, o, m)
-    o += m
-    tup = fview(fs, o, m)
-    o += m
-    nrm = fview(fs, o, m)
-    o += m
-    rows = fview2(fs, o, c, n)
-    o += c * n
-    rlo = fview(fs, o, c)
-    o += c
-    rup = fview(fs, o, c)
-    o += c
-    cons = fview2(fs, o, c, n)
-    o += c * n
-    clo = fview(fs, o, c)
-    o += c
-    cup = fview(fs, o, c)
-    o += c
-    T = fview2(fs, o, m, n)
-    o += m * n
-    bt = fview(fs, o, m)
-    o += m
-    nt = fview(fs, o, m)
-    o += m
-    R = fview2(fs, o, n, m)
-    o += n * m
-    Q = fview2(fs, o, n, n)
-    o += n * n
-    v = fview(fs, o, n)
-    o += n
-    G = fview2(fs, o, n, n)
-    o += n * n
-    y = fview(fs, o, n)
-    o += n
-    F = fview2(fs, o, m, n)
-    o += m * n
-    Wz = fview(fs, o, n)
-    o += n
-    f = fview(fs, o, n)
-    o += n
-    if o > fs.shape[0] or 3 * m + c > js.shape[0]:
-        raise ValueError("hqp_solve_compiled: the scratch is smaller than scratch_sizes")
-    return Scratch(
-        norms, box_norms, Z, Zb, z0, z, glo, gup, P, PL, tlo, tup, nrm,
-        rows, rlo, rup, cons, clo, cup, T, bt, nt, R, Q, v, G, y, F, Wz, f,
-        iview(js, 0, m), iview(js, m, m), iview(js, 2 * m, c), iview(js, 2 * m + c, m),
-    )  # fmt: skip
+def scratch(n: int, m: int) -> Any:
+    """A zeroed :data:`HqpScratch` for a solve of ``m`` rows in ``n`` unknowns."""
+    return allocate(HqpScratch, scratch_sizes(n, m))
 
 
 @jit

@@ -34,7 +34,6 @@ import numpy as np
 from uvms.backends.numba._jit import jit
 from uvms.backends.numba.daqp_c import daqp_qp, settings_buffer
 from uvms.backends.numba.hqp_linalg import (
-    carve,
     constraints,
     feasible,
     least_norm_solution,
@@ -187,9 +186,9 @@ def _merged_constraints(A, m, Z, r, z0, has_box, blo, bup, S):  # type: ignore[n
     :func:`.hqp_linalg.merge_parallel`) into ``S.cons``, ``S.clo``, ``S.cup``; their count."""
     c, nbox = constraints(
         A, m, S.carried, S.glo, S.gup, S.norms, Z, r, z0, has_box, blo, bup, S.box_norms,
-        S.rows, S.rlo, S.rup,
+        S.crows, S.crlo, S.crup,
     )  # fmt: skip
-    return merge_parallel(S.rows, S.rlo, S.rup, c, nbox, r, S.taken, S.cons, S.clo, S.cup)
+    return merge_parallel(S.crows, S.crlo, S.crup, c, nbox, r, S.taken, S.cons, S.clo, S.cup)
 
 
 @jit
@@ -317,7 +316,7 @@ def _start(W, cinv_t, A, bl, m, has_box, bu, S):  # type: ignore[no-untyped-def]
 
 @jit
 def hqp_solve_compiled(  # type: ignore[no-untyped-def]
-    W, cinv_t, A, bl, bu, breaks, nb, m, has_box, reg, settings, tols, zeta, flags, info, fs, js
+    W, cinv_t, A, bl, bu, breaks, nb, m, has_box, reg, settings, tols, zeta, flags, info, S
 ):
     """The strict hierarchy of stacked rows (the twin of ``solve_rows``), written to ``zeta``.
 
@@ -338,8 +337,9 @@ def hqp_solve_compiled(  # type: ignore[no-untyped-def]
             :data:`HQP_LEAST_NORM_FAILED`: the same for the least-norm QP (zeta is the last
             level's point); :data:`HQP_BAD_BOX`: the point left the box (zeta holds it, not
             clipped where it is outside).
-        fs, js: float and int64 scratch of at least :func:`.hqp_linalg.scratch_sizes`
-            (:func:`.hqp_linalg.scratch`).
+        S: the scratch, a record with the fields of :data:`.hqp_linalg.SCRATCH_FIELDS` of at
+            least ``m`` rows in ``n`` unknowns (:func:`.hqp_linalg.scratch`, or a
+            :data:`.hqp.HqpWork`).
 
     Returns:
         The status (as ``info[0]``).
@@ -349,7 +349,6 @@ def hqp_solve_compiled(  # type: ignore[no-untyped-def]
     lo_all = bl[ms : ms + m]
     up_all = bu[ms : ms + m]
     blo, bup = bl[:n], bu[:n]
-    S = carve(fs, js, n, m)
     _start(W, cinv_t, A, bl, m, has_box, bu, S)
     Z, Zb, z0, z = S.Z, S.Zb, S.z0, S.z
     r = n
