@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 from uvms.backends.numba._jit import jit
 from uvms.backends.numba.activation import buffer_activation
 from uvms.backends.numba.daqp_c import SETTINGS_WORDS, check_version
-from uvms.backends.numba.hqp_linalg import SCRATCH_FIELDS, scratch_sizes
+from uvms.backends.numba.hqp_linalg import SCRATCH_FIELDS, row_norm2, scratch_sizes
 from uvms.backends.numba.hqp_solve import (
     HQP_BAD_BOX,
     HQP_LEAST_NORM_FAILED,
@@ -231,18 +231,7 @@ def hqp_rows(  # type: ignore[no-untyped-def]
                 lo_r = act[r] * (k2 * err[r] + k1 * sigma_dot_d[r] + bias[r])
                 hi_r = lo_r
                 actrow[r] = act[r]
-            norm2 = 0.0
-            if diag_w:
-                for c in range(dof):
-                    x = J[r, c] * cinv[c, c]
-                    norm2 += x * x
-            else:
-                for c in range(dof):
-                    x = 0.0
-                    for j in range(dof):
-                        x += J[r, j] * cinv[j, c]
-                    norm2 += x * x
-            if norm2 > ZERO_ROW_TOL:
+            if row_norm2(J, r, cinv, diag_w) > ZERO_ROW_TOL:
                 for c in range(dof):
                     A[row, c] = J[r, c]
                 bl[ms + row] = max(lo_r, -DAQP_INF)

@@ -29,6 +29,7 @@ __all__ = [
     "null_space_qr",
     "project_rows",
     "ridge_solution",
+    "row_norm2",
     "row_norms",
     "scratch",
     "scratch_sizes",
@@ -89,22 +90,28 @@ def scratch(n: int, m: int) -> Any:
 
 
 @jit
+def row_norm2(A, i, cinv_t, diag):  # type: ignore[no-untyped-def]
+    """``||A_i C^{-T}||^2`` (``diag``: ``C^{-T}`` diagonal)."""
+    n = cinv_t.shape[0]
+    s = 0.0
+    if diag:
+        for j in range(n):
+            x = A[i, j] * cinv_t[j, j]
+            s += x * x
+    else:
+        for c in range(n):
+            x = 0.0
+            for j in range(n):
+                x += A[i, j] * cinv_t[j, c]
+            s += x * x
+    return s
+
+
+@jit
 def row_norms(A, m, cinv_t, diag, out):  # type: ignore[no-untyped-def]
     """``out[i] = ||A_i C^{-T}||`` for the first ``m`` rows (``diag``: ``C^{-T}`` diagonal)."""
-    n = cinv_t.shape[0]
     for i in range(m):
-        s = 0.0
-        if diag:
-            for j in range(n):
-                x = A[i, j] * cinv_t[j, j]
-                s += x * x
-        else:
-            for c in range(n):
-                x = 0.0
-                for j in range(n):
-                    x += A[i, j] * cinv_t[j, c]
-                s += x * x
-        out[i] = math.sqrt(s)
+        out[i] = math.sqrt(row_norm2(A, i, cinv_t, diag))
 
 
 @jit
@@ -226,6 +233,36 @@ def feasible(cons, lo, up, c, r, y):  # type: ignore[no-untyped-def]
 
 
 @jit
+def _reflect(R, Q, v, k, r, q, alpha):  # type: ignore[no-untyped-def]
+    """The Householder step ``k`` of a QR of ``R[:r, :q]``: the reflection that maps
+    ``R[k:r, k]`` onto ``alpha e_k`` (``|alpha|`` its norm, the sign opposite ``R[k, k]``'s)
+    applied to ``R[k:r, k:q]`` and to the columns ``k..r`` of ``Q`` (``v``: its vector)."""
+    for i in range(k, r):
+        v[i] = R[i, k]
+    v[k] -= alpha
+    vn = 0.0
+    for i in range(k, r):
+        vn += v[i] * v[i]
+    vn = math.sqrt(vn)
+    if vn == 0.0:
+        return
+    for i in range(k, r):
+        v[i] /= vn
+    for j in range(k, q):
+        d = 0.0
+        for i in range(k, r):
+            d += v[i] * R[i, j]
+        for i in range(k, r):
+            R[i, j] -= 2.0 * d * v[i]
+    for i in range(r):
+        d = 0.0
+        for t in range(k, r):
+            d += Q[i, t] * v[t]
+        for t in range(k, r):
+            Q[i, t] -= 2.0 * d * v[t]
+
+
+@jit
 def null_space_qr(F, q, r, R, Q, v):  # type: ignore[no-untyped-def]
     """The orthonormal complement of the span of the rows ``F[:q, :r]``: ``Q`` (r, r) with
     ``Q[:, rank:]`` the null space, by a Householder QR of ``F^T`` with column pivoting
@@ -254,31 +291,7 @@ def null_space_qr(F, q, r, R, Q, v):  # type: ignore[no-untyped-def]
         if alpha <= RANK_TOL:
             break
         rank += 1
-        if R[k, k] > 0.0:
-            alpha = -alpha
-        for i in range(k, r):
-            v[i] = R[i, k]
-        v[k] -= alpha
-        vn = 0.0
-        for i in range(k, r):
-            vn += v[i] * v[i]
-        vn = math.sqrt(vn)
-        if vn == 0.0:
-            continue
-        for i in range(k, r):
-            v[i] /= vn
-        for j in range(k, q):
-            d = 0.0
-            for i in range(k, r):
-                d += v[i] * R[i, j]
-            for i in range(k, r):
-                R[i, j] -= 2.0 * d * v[i]
-        for i in range(r):
-            d = 0.0
-            for t in range(k, r):
-                d += Q[i, t] * v[t]
-            for t in range(k, r):
-                Q[i, t] -= 2.0 * d * v[t]
+        _reflect(R, Q, v, k, r, q, -alpha if R[k, k] > 0.0 else alpha)
     return rank
 
 
@@ -308,30 +321,7 @@ def least_norm_solution(P, b, p, r, R, Q, v, y):  # type: ignore[no-untyped-def]
         alpha = math.sqrt(alpha)
         if alpha <= RANK_TOL * scale:
             return False
-        if R[k, k] > 0.0:
-            alpha = -alpha
-        for i in range(k, r):
-            v[i] = R[i, k]
-        v[k] -= alpha
-        vn = 0.0
-        for i in range(k, r):
-            vn += v[i] * v[i]
-        vn = math.sqrt(vn)
-        if vn > 0.0:
-            for i in range(k, r):
-                v[i] /= vn
-            for j in range(k, p):
-                d = 0.0
-                for i in range(k, r):
-                    d += v[i] * R[i, j]
-                for i in range(k, r):
-                    R[i, j] -= 2.0 * d * v[i]
-            for i in range(r):
-                d = 0.0
-                for t in range(k, r):
-                    d += Q[i, t] * v[t]
-                for t in range(k, r):
-                    Q[i, t] -= 2.0 * d * v[t]
+        _reflect(R, Q, v, k, r, p, -alpha if R[k, k] > 0.0 else alpha)
     # R1^T u = b (forward substitution; R1^T lower triangular), then y = Q[:, :p] u
     for i in range(p):
         s = b[i]
