@@ -129,6 +129,39 @@ def test_compare_model_puts_kinematic_and_dynamic_side_by_side_with_a_tracking_f
     assert rows["dynamic"].rstrip().split("|")[-3].strip() != "-"
 
 
+def test_a_model_comparison_runs_twice_into_its_folder_titled_as_models(tmp_path: Path) -> None:
+    # Issue 27: the second run into the same folder (also the default runs/<name>-compare/)
+    # was refused ("holds no uvms output"), and compare.html said "methods side by side".
+    mission = _short_bluerov(tmp_path, duration=0.1)
+    for _ in range(2):
+        proc = _uvms(
+            "compare", str(mission), "--model", "kinematic,dynamic", "--html", cwd=tmp_path
+        )
+        assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "runs" / "bluerov-grasp-compare"
+    page = (out / "compare.html").read_text()
+    assert "simulation models side by side: kinematic, dynamic" in page
+    assert "methods side by side" not in page
+
+
+def test_compare_on_the_compiled_backend_runs_every_method(tmp_path: Path) -> None:
+    # Issue 27: `uvms compare paper-grasp --backend numba` always failed ("hqp ... the compiled
+    # loop cannot") with no hint; since issue 23 the compiled loop runs "hqp" too.
+    out = tmp_path / "cmp"
+    proc = _uvms(
+        "compare", str(_short_mission(tmp_path, 0.1)), "--backend", "numba", "--out", str(out)
+    )
+    assert proc.returncode == 0, proc.stderr
+    warned = [line for line in proc.stderr.splitlines() if line.startswith("uvms: warning:")]
+    assert warned == [], warned
+    table = (out / "compare.md").read_text()
+    for method in ("paper", "augmented", "classical", "icat", "hqp"):
+        assert f"| {method} |" in table
+    assert "Left out" not in table
+    rows = (out / "compare.csv").read_text().splitlines()
+    assert [r.split(",")[0] for r in rows[1:]] == ["paper", "augmented", "classical", "icat", "hqp"]
+
+
 def test_compare_model_dynamic_on_a_robot_without_dynamics_exits_2_in_one_line(
     tmp_path: Path,
 ) -> None:
@@ -311,8 +344,14 @@ def test_a_second_run_replaces_the_whole_folder(
 @folders
 @pytest.mark.parametrize(
     "options",
-    [["--figures"], ["--replay"], ["--figures", "--replay"], ["--replay", "--no-figures"]],
-    ids=["figures", "replay", "both", "replay-no-figures"],
+    [
+        ["--figures"],
+        ["--replay"],
+        ["--figures", "--replay"],
+        ["--replay", "--no-figures"],
+        ["--format", "svg"],
+    ],
+    ids=["figures", "replay", "both", "replay-no-figures", "format"],
 )
 def test_stream_refuses_figures_and_replay_in_one_line(
     tmp_path: Path,
@@ -327,6 +366,28 @@ def test_stream_refuses_figures_and_replay_in_one_line(
     )
     assert code == 2
     assert "--stream" in _one_error_line(err)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("fmt", ["svg", "pdf"])
+def test_format_writes_the_figures_in_that_format(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], fmt: str
+) -> None:
+    out = tmp_path / "out"
+    code, _, err = _main(capsys, "run", str(_good(tmp_path)), "--format", fmt, "--out", str(out))
+    assert code == 0, err
+    figures = sorted(p.name for p in out.iterdir() if p.name.startswith("fig"))
+    assert figures == [
+        f"fig{k}.{fmt}" for k in ("3_path", "4_grasper", "5_task_errors", "6_configuration")
+    ]
+
+
+def test_an_unknown_format_is_a_one_line_usage_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    code, _, err = _main(capsys, "run", str(_good(tmp_path)), "--format", "gif", "--out", str(out))
+    assert code == 2 and "'gif' is not one of 'png', 'svg', 'pdf'" in _one_error_line(err)
     assert not out.exists()
 
 
@@ -513,7 +574,7 @@ def test_compare_table_gains_a_min_margin_column_per_inequality_task() -> None:
     rows = compare_cmd.comparison_rows(results)
     for row, result in zip(rows, results.values(), strict=True):
         for name in inequality:
-            assert row[f"min_margin.{name}"] == result.summary["min_margin"][name]
+            assert row[f"min_margin.{name}"] == result.summary["limits"][name]["min_margin"]
     table = compare_cmd.markdown_table(rows, columns)
     assert "min margin camera_view" in table.splitlines()[0]
     # a mission without inequality tasks keeps the plain columns

@@ -41,14 +41,14 @@ KI = 2.0
 SCENARIOS = ("hold", "depth", "saturated")
 METHODS = ("paper", "augmented", "classical", "icat", "hqp")
 #: Every method on the compiled loop in every scenario; the NumPy reference's solve for every
-#: method in "hold" (the backends share every formula of the loop but the solve:
-#: tests/backends/test_parity.py).
+#: method but "hqp" in "hold" (the backends share every formula of the loop but the solve:
+#: tests/backends/test_parity.py, which runs "hqp"'s NumPy loop against the compiled one).
 CASES = [
     (scenario, method, backend)
     for scenario in SCENARIOS
     for method in METHODS
     for backend in ("numba", "numpy")
-    if backend == "numba" or scenario == "hold"
+    if backend == "numba" or (scenario == "hold" and method != "hqp")
 ]
 
 

@@ -26,6 +26,7 @@ from uvms.simulation.campaign import (
     ClusterError,
     campaign_from_dict,
     run_campaign,
+    run_seed,
     sample_variant,
 )
 from uvms.simulation.mission import Mission, mission_from_dict
@@ -292,6 +293,75 @@ def test_outputs_are_written_with_every_run_and_the_aggregate(
     assert errors == sorted(errors, reverse=True) and len(worst) == 4
     assert all("params" in w and "index" in w for w in worst)
     assert (out / "histogram.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_runs_csv_has_per_task_columns_that_are_the_runs_summaries(serial: CampaignResult) -> None:
+    import csv
+    import io
+
+    rows = list(csv.DictReader(io.StringIO(serial.csv_text())))
+    for row, run in zip(rows, serial.runs, strict=True):
+        assert run.summary is not None
+        for name, record in run.summary["tasks"].items():
+            assert row[f"task.{name}.met"] == str(int(record["met"]))
+            settle = record["settle_time_s"]
+            assert row[f"task.{name}.settle_time_s"] == ("" if settle is None else repr(settle))
+        assert row["chattering"] == str(len(run.summary["chattering"]))
+    agg = serial.aggregate()
+    assert set(agg["tasks"]) == set(serial.runs[0].summary["tasks"])  # type: ignore[index]
+    assert agg["limits"] == {} and agg["runs_chattering"] == 0
+
+
+STATION = """
+name = "hold-depth"
+dt_s = 0.1
+duration_s = 3.0
+
+[seabed]
+depth_m = 4.0
+
+[[tasks]]
+type = "altitude"
+name = "floor"
+lower_m = 1.0
+buffer_m = 0.5
+
+[[tasks]]
+type = "depth"
+target_m = [1.0]
+k2 = 2.0
+
+[campaign]
+initial_position_m = [[0.0, 0.0], [0.0, 0.0], [2.5, 3.6]]
+"""
+
+
+def test_a_campaign_of_a_mission_without_heading_or_object_follows_its_own_tasks(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "hold.toml"
+    path.write_text(STATION)
+    result = run_campaign(path, runs=6, seed=1, workers=1, progress=False)
+    header = result.csv_text().splitlines()[0].split(",")
+    for absent in ("yaw_settle_time_s", "position_settle_time_s", "final_grasper_error_m"):
+        assert absent not in header
+    for column in ("task.depth.met", "limit.floor.held", "limit.floor.min_margin"):
+        assert column in header
+    agg = result.aggregate()
+    assert agg["settle_time_s"] == {} and agg["final_grasper_error_m"] is None
+    assert "final_grasper_error_m" not in agg["worst"]
+    floor = agg["limits"]["floor"]
+    held = sum(bool(r.summary and r.summary["limits"]["floor"]["held"]) for r in result.runs)
+    assert floor["held"] == held and floor["runs"] == 6 and floor["unit"] == ["m"]
+    assert 0 < held < 6  # a start deeper than 3 m is below the floor: 1 m of altitude
+    from uvms.viz.campaign import histogram_panels
+
+    assert [(kind, name) for kind, name, _ in histogram_panels(result)] == [
+        ("task", "depth"),
+        ("limit", "floor"),
+    ]
+    out = result.save(tmp_path / "out")
+    assert (out / "histogram.png").is_file()
 
 
 def test_success_needs_the_summary_success_and_the_settle_time(serial: CampaignResult) -> None:
@@ -583,3 +653,65 @@ def test_a_worker_address_is_not_taken_for_the_scheduler(small_mission: Path) ->
         worker = next(iter(cluster_.scheduler_info["workers"]))
         with pytest.raises(ClusterError, match="answered as 'Worker'"):
             run_campaign(small_mission, runs=1, scheduler=worker, progress=False)
+
+
+# -- numeric extremes of the [campaign] table --------------------------------------------------
+
+CAMPAIGN_TABLE: dict[str, Any] = {
+    "initial_position_m": [[-0.5, 0.5], [-0.5, 0.5], [-0.2, 0.2]],
+    "initial_rpy_deg": [[-2.0, 2.0], [-2.0, 2.0], [-10.0, 10.0]],
+    "object_position_m": [[-0.3, 0.3], [-0.3, 0.3], [-0.1, 0.1]],
+    "gain_scale": [0.8, 1.2],
+    "gains": {"grasper_position": [0.7, 1.5]},
+    "current_m_s": [[-0.01, 0.01], [-0.01, 0.01], [0.0, 0.0]],
+    "success_settle_time_s": 16.0,
+}
+
+
+def _campaign_paths(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    if isinstance(node, dict):
+        return [p for k, v in node.items() for p in _campaign_paths(v, (*prefix, k))]
+    if isinstance(node, list):
+        return [p for i, v in enumerate(node) for p in _campaign_paths(v, (*prefix, i))]
+    return [prefix]
+
+
+CAMPAIGN_CASES = [
+    (p, v) for p in _campaign_paths(CAMPAIGN_TABLE) for v in (1e308, -1e308, 1e20, -1e20, 200.0)
+]
+
+
+@numbers
+@pytest.mark.parametrize(
+    ("path", "value"),
+    CAMPAIGN_CASES,
+    ids=[".".join(map(str, p)) + f"={v:g}" for p, v in CAMPAIGN_CASES],
+)
+def test_a_campaign_range_at_an_extreme_is_refused_at_load_or_every_run_is_valid(
+    path: tuple[Any, ...], value: float
+) -> None:
+    # Found trying the new surface: [-1e308, 1e308] raised numpy's OverflowError when sampled;
+    # ranges that took the start or a gain out of its bounds failed every run after the
+    # campaign had begun; a settle time of 1e308 crashed the histogram.
+    table = copy.deepcopy(CAMPAIGN_TABLE)
+    node: Any = table
+    for part in path[:-1]:
+        node = node[part]
+    node[path[-1]] = value
+    data = _data(table)
+    try:
+        spec = campaign_from_dict(data, "x.toml")
+    except ConfigError as exc:
+        assert exc.path == "x.toml" and (exc.key or "").startswith(f"campaign.{path[0]}"), exc
+        return
+    for index in range(8):
+        variant, _ = sample_variant(data, spec, run_seed(0, index))
+        mission_from_dict(variant, "x.toml")  # every variant is a valid mission
+
+
+@numbers
+def test_a_campaign_with_a_huge_settle_time_writes_its_histogram(tmp_path: Path) -> None:
+    path = write_small_mission(tmp_path, "\n[campaign]\nsuccess_settle_time_s = 1e9\n")
+    result = run_campaign(path, runs=2, seed=0, workers=1, progress=False)
+    result.save(tmp_path / "out")
+    assert (tmp_path / "out" / "histogram.png").stat().st_size > 0

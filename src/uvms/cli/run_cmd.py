@@ -13,6 +13,7 @@ from tqdm import tqdm
 
 from uvms.cli.compile_notice import ensure_compiled
 from uvms.cli.main import default_folder
+from uvms.cli.options import format_option
 from uvms.control.engines import BACKENDS
 from uvms.control.priority import METHODS
 from uvms.errors import UnsupportedError
@@ -104,6 +105,7 @@ def check_log_memory(
     help="auto: the compiled backend when it supports the mission; numpy: the reference.",
 )
 @click.option("--figures/--no-figures", default=True, help="Write the paper's figures.")
+@format_option("the figures")
 @click.option(
     "--progress/--no-progress",
     default=None,
@@ -147,6 +149,7 @@ def run(
     method: str | None,
     backend: str,
     figures: bool,
+    fmt: str,
     progress: bool | None,
     replay: bool,
     html: bool,
@@ -156,16 +159,19 @@ def run(
 ) -> None:
     """Run MISSION (a bundled name such as paper-grasp, or a .toml file).
 
-    Writes log.csv, summary.json and fig3..fig6 PNGs (and replay.gif with --replay,
-    replay.html with --html) into the output folder, which is replaced as a whole when the
+    Writes log.csv, summary.json and the figures fig3..fig6 (fig7 with limits; PNG, or
+    --format svg|pdf), replay.gif with --replay and replay.html with --html, into the output
+    folder, which is replaced as a whole when the
     run is complete: it holds exactly this run. An existing folder is replaced only if it is
     empty or holds a run.
     """
     figures_asked = figures and ctx.get_parameter_source("figures") == ParameterSource.COMMANDLINE
-    if stream and (replay or html or figures_asked):
+    format_asked = ctx.get_parameter_source("fmt") == ParameterSource.COMMANDLINE
+    if stream and (replay or html or figures_asked or format_asked):
         raise click.UsageError(
             "--stream writes log.csv and summary.json only: figures and the replays need the "
-            "whole log in memory; drop --figures/--replay/--html or run without --stream"
+            "whole log in memory; drop --figures/--format/--replay/--html or run without "
+            "--stream"
         )
     if bag is not None and bag.suffix != ".mcap":
         raise click.UsageError(f"--bag: expected a FILE.mcap, got {str(bag)!r}")
@@ -208,7 +214,7 @@ def run(
         if stream:
             (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
         else:
-            write_result(result, tmp, figures=figures, html=html)
+            write_result(result, tmp, figures=figures, html=html, fmt=fmt)
             if replay:
                 from uvms.viz.replay import save_replay
 

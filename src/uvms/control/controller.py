@@ -32,8 +32,10 @@ Reference = tuple[ArrayLike, ArrayLike]
 Box = tuple[FloatArray, FloatArray]
 
 
-def check_method_and_tasks(method: object, tasks: Sequence[object]) -> None:
-    """Raise :class:`ControlError` for an unknown method, a non-task or duplicate task names."""
+def check_method_and_tasks(method: object, tasks: Sequence[object], robot: object = None) -> None:
+    """Raise :class:`ControlError` for an unknown method, a non-task or duplicate task names,
+    and :class:`InputError` for a task that cannot be one of ``robot``'s
+    (:meth:`Task.check_robot`; every backend calls this)."""
     if not isinstance(method, str) or method not in METHODS:
         raise ControlError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     if isinstance(tasks, str | bytes) or not isinstance(tasks, Sequence):
@@ -44,6 +46,9 @@ def check_method_and_tasks(method: object, tasks: Sequence[object]) -> None:
     names = [t.name for t in tasks]  # type: ignore[attr-defined]
     if len(set(names)) != len(names):
         raise ControlError(f"tasks: names must be distinct, got {names}")
+    if isinstance(robot, Robot):
+        for task in tasks:
+            task.check_robot(robot)  # type: ignore[attr-defined]
 
 
 class Controller:
@@ -108,7 +113,7 @@ class Controller:
         hqp_ramp: bool = False,
         hqp_regularization: float = 0.0,
     ) -> None:
-        check_method_and_tasks(method, tasks)
+        check_method_and_tasks(method, tasks, robot)
         if not isinstance(robot, Robot):
             raise ControlError(f"robot: expected a uvms Robot, got {type(robot).__name__}")
         self.robot = robot
@@ -274,7 +279,7 @@ class Controller:
                 a = np.full(task.dim, alpha[i])
             else:
                 lo, hi, b = bounds
-                sigma = task.value(state)
+                sigma = task.bounded_value(state)
                 J = task.jacobian(state)
                 v = task.k2 * task.difference(inequality_reference(sigma, lo, hi, b), sigma)
                 if self._graded or self.method == "hqp":
@@ -312,10 +317,15 @@ class Controller:
                 self.last_activations[i] = np.full(task.dim, alpha[i])
             else:
                 lo, hi, b = bounds
-                sigma = task.value(state)
+                sigma = task.bounded_value(state)
                 J = task.jacobian(state)
                 a = alpha[i] * inequality_activation(sigma, lo, hi, b)
-                lower, upper = task.k2 * (lo - sigma), task.k2 * (hi - sigma)
+                # an open side stays open (k2 = 0 times inf would be NaN): k2 (bound - sigma)
+                # is computed where the bound is finite only
+                lower = np.array(lo, dtype=float)
+                upper = np.array(hi, dtype=float)
+                np.multiply(task.k2, lower - sigma, out=lower, where=np.isfinite(lower))
+                np.multiply(task.k2, upper - sigma, out=upper, where=np.isfinite(upper))
                 if self.hqp_ramp:  # the bound relaxed by 1/a: none at a = 0, the damper at 1
                     on = a > 0.0
                     safe = np.where(on, a, 1.0)

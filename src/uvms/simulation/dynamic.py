@@ -19,11 +19,10 @@ readable specification is :class:`uvms.dynamics.DynamicsModel`, under the parity
 
 from __future__ import annotations
 
-import numpy as np
-
 from uvms.dynamics.integrate import DynamicsModel
 from uvms.errors import InputError
 from uvms.simulation.mission import Mission
+from uvms.simulation.observer import check_dynamic_observer
 
 __all__ = ["check_observer", "dynamics_model"]
 
@@ -48,14 +47,5 @@ def check_observer(mission: Mission, model: DynamicsModel) -> None:
     Raises:
         InputError: The mission has an observer and its robot's vehicle model has none.
     """
-    if mission.observer_time_constant is None:
-        return
-    cv = model.controller_vehicle
-    if np.any(cv.linear_damping[:3] + cv.quadratic_damping[:3] <= 0.0):
-        raise InputError(
-            f"mission {mission.name!r}: control.current_observer under the dynamic "
-            "model needs damping > 0 on surge, sway and heave (the robot's "
-            f"dynamics.vehicle linear/quadratic damping), got linear "
-            f"{cv.linear_damping[:3].tolist()}, quadratic "
-            f"{cv.quadratic_damping[:3].tolist()}"
-        )
+    if mission.observer_time_constant is not None:
+        check_dynamic_observer(model.controller_vehicle)

@@ -23,7 +23,11 @@ from pydantic import (
 
 from uvms._config import (
     MAX_ANGLE_DEG,
+    MAX_DT_S,
     MAX_POSITION_M,
+    MAX_RATE_DEG_S,
+    MAX_SPEED_M_S,
+    MIN_DT_S,
     AngleDeg,
     Coord,
     Gain,
@@ -42,6 +46,7 @@ from uvms.control.damping import DAMPING_NAMES, DampingRule, resolve_damping
 from uvms.control.priority import METHODS
 from uvms.dynamics.integrate import inner_steps
 from uvms.dynamics.velocity_controller import (
+    DEFAULT_BANDWIDTH_RAD_S,
     VelocityControllerSchema,
     VelocityGains,
     gains_from_schema,
@@ -64,9 +69,12 @@ from uvms.simulation.disturbances import (
     DisturbancesSchema,
     disturbances_from_schema,
 )
+from uvms.simulation.observer import check_dynamic_observer
 from uvms.simulation.profiles import Profile
 from uvms.simulation.result import log_columns
-from uvms.tasks import TASK_TYPES, Task
+from uvms.simulation.success import SuccessSchema, SuccessSpec, success_from_schema
+from uvms.simulation.trajectory import Trajectory, TrajectorySchema, read_waypoints
+from uvms.tasks import TASK_TYPES, JointConfiguration, Task
 from uvms.tasks.file_keys import TaskContext
 
 __all__ = [
@@ -86,9 +94,6 @@ __all__ = [
 # Every number of a mission file is bounded to what the simulation can honour: finite, and
 # small enough that squares, products with dt and sums over a run stay far from overflow.
 
-#: Shortest and longest control step, s.
-MIN_DT_S = 1e-6
-MAX_DT_S = 10.0
 #: Longest duration (and longest time in a profile, an activation or a fault), s.
 MAX_DURATION_S = 1e9
 #: Steps above which a mission runs only when asked (``allow_long`` / ``--allow-long``).
@@ -98,10 +103,6 @@ MAX_STEPS = 1_000_000_000
 #: The wall-time estimate's rate: steps per second of the NumPy reference loop on one core
 #: (rounded down from about 1,400 measured for the paper's mission on the test machine).
 REFERENCE_STEPS_PER_S = 1_000
-#: Largest object speed and linear velocity limit, m/s.
-MAX_SPEED_M_S = 1e3
-#: Largest angular velocity limit (vehicle and joints), deg/s.
-MAX_RATE_DEG_S = 1e5
 #: Range of a diagonal weight of W.
 MIN_WEIGHT, MAX_WEIGHT = 1e-9, 1e9
 #: Range of a damping parameter (epsilon, lambda_max, lam, lambda0, w0): below 1e-9 the
@@ -113,7 +114,7 @@ MIN_DAMPING, MAX_DAMPING = 1e-9, 1e3
 MODELS = ("kinematic", "dynamic")
 #: The low-level velocity controller when a dynamic mission gives none: every axis's error
 #: follows ``s^2 + 2 w s + w^2`` with ``w`` = this, rad/s (``VelocityGains.uniform``).
-DEFAULT_VELOCITY_BANDWIDTH = 4.0
+DEFAULT_VELOCITY_BANDWIDTH = DEFAULT_BANDWIDTH_RAD_S
 
 Seconds = Annotated[Num, Field(ge=0.0, le=MAX_DURATION_S)]
 Speed = Annotated[Num, Field(ge=-MAX_SPEED_M_S, le=MAX_SPEED_M_S)]
@@ -176,6 +177,8 @@ class _TaskSchema(StrictModel):
     # The largest final error that counts as met, in the file's units of each row (m, deg,
     # m^3): one number, or one per row; default uvms.simulation.summary.default_tolerance.
     tolerance: list[Tolerance] | None = None
+    # A time-varying target in place of target_m / target_deg (uvms.simulation.trajectory).
+    trajectory: TrajectorySchema | None = None
 
     @field_validator("tolerance", mode="before")
     @classmethod
@@ -290,13 +293,26 @@ class _LimitsSchema(StrictModel):
     saturation: Literal["levels", "uniform"] = "levels"
 
 
-class _FlatSeabedSchema(StrictModel):
-    depth_m: Coord
+class _SeabedSchema(StrictModel):
+    """Flat at ``depth_m``, or the plane through ``point_m`` with the upward ``normal``: one
+    table, so that an error names the user's key (a union would name its members)."""
 
+    depth_m: Coord | None = None
+    point_m: Vec3 | None = None
+    normal: Vec3 | None = None
 
-class _PlaneSeabedSchema(StrictModel):
-    point_m: Vec3
-    normal: Vec3
+    @model_validator(mode="after")
+    def _one_form(self) -> _SeabedSchema:
+        forms = "give depth_m (a flat seabed) or point_m and normal (a plane)"
+        plane = [k for k in ("point_m", "normal") if getattr(self, k) is not None]
+        if self.depth_m is not None and plane:
+            raise ValueError(f"{forms}, not both")
+        if self.depth_m is None and not plane:
+            raise ValueError(forms)
+        if len(plane) == 1:
+            missing = "normal" if plane == ["point_m"] else "point_m"
+            raise ValueError(f"a plane needs point_m and normal: {missing} is missing")
+        return self
 
 
 class _ObstacleSchema(StrictModel):
@@ -308,7 +324,7 @@ class _SimulationSchema(StrictModel):
     # "kinematic": zeta applied exactly (the paper); "dynamic": the vehicle-manipulator's
     # dynamics under the kinematic controller (uvms.dynamics, docs/dynamics.md).
     model: Literal["kinematic", "dynamic"] = "kinematic"
-    integration_step_s: Annotated[Num, Field(gt=0.0, le=MAX_DT_S)] | None = None
+    integration_step_s: Annotated[Num, Field(ge=MIN_DT_S, le=MAX_DT_S)] | None = None
     velocity_controller: VelocityControllerSchema | None = None
 
     @model_validator(mode="after")
@@ -329,17 +345,22 @@ class _MissionSchema(StrictModel):
     # Run a mission of more than LONG_MISSION_STEPS steps (as --allow-long does).
     allow_long: bool = False
     initial: _InitialSchema = _InitialSchema()
-    object: _ObjectSchema
+    # Optional: only the tasks that refer to it need it (target = "object", "face_object",
+    # camera_view, activation when = "near").
+    object: _ObjectSchema | None = None
     control: _ControlSchema = _ControlSchema()
     limits: _LimitsSchema = _LimitsSchema()
     tasks: list[_TaskSchema]
     # What tasks may refer to: a seabed plane (flat at depth_m, or through point_m with an
     # upward normal) and spherical obstacles (uvms.model.environment).
-    seabed: _FlatSeabedSchema | _PlaneSeabedSchema | None = None
+    seabed: _SeabedSchema | None = None
     obstacles: list[_ObstacleSchema] = Field(default_factory=list)
     success_tolerance_m: Annotated[Num, Field(gt=0.0, le=MAX_POSITION_M)] = 0.01
     # Optional current, sensor noise and faults (uvms.simulation.disturbances).
     disturbances: DisturbancesSchema | None = None
+    # What success is (uvms.simulation.success); default: every equality task met at the
+    # end, no limit violated at any time.
+    success: SuccessSchema | None = None
     # Ranges for `uvms campaign`, validated by uvms.simulation.campaign.
     campaign: dict[str, Any] | None = None
     # The simulation model: kinematic (default) or dynamic, its inner step and controller.
@@ -385,10 +406,15 @@ class TaskSpec:
     #: Per row of the task, the largest final error that counts as met, in the row's file unit
     #: (m, deg, m^3; :func:`uvms.simulation.summary.row_units`), or ``None`` for the defaults.
     tolerance: tuple[float, ...] | None = None
+    #: A time-varying target (:class:`uvms.simulation.trajectory.Trajectory`, SI units), or
+    #: ``None``: the task's own target.
+    trajectory: Trajectory | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.task, Task):
             raise InputError(f"task: expected a uvms task, got {type(self.task).__name__}")
+        if self.trajectory is not None:
+            _check_trajectory(self)
         if self.tolerance is not None:
             tol = as_vector(self.tolerance, "tolerance")
             if tol.shape[0] not in (1, self.task.dim) or not np.all(tol > 0):
@@ -398,6 +424,28 @@ class TaskSpec:
                 )
             full = np.broadcast_to(tol, (self.task.dim,))
             object.__setattr__(self, "tolerance", tuple(float(v) for v in full))
+
+
+def _check_trajectory(spec: TaskSpec) -> None:
+    """A trajectory fits its task: an equality of the same dimension whose reference is a
+    difference of values (not a geodesic), and not also following the object."""
+    task, traj = spec.task, spec.trajectory
+    if not isinstance(traj, Trajectory):
+        raise InputError(f"trajectory: expected a Trajectory, got {type(traj).__name__}")
+    if task.is_inequality:
+        raise InputError(f"trajectory: task {task.name!r} is an inequality (it has no target)")
+    if type(task).reference is not Task.reference:
+        raise InputError(
+            f"trajectory: task {task.name!r} ({task.type_name}) has a reference of its own (an "
+            "orientation: a geodesic); trajectories apply to tasks whose reference moves "
+            "along their values"
+        )
+    if traj.dim != task.dim:
+        raise InputError(
+            f"trajectory: expected points of {task.dim} values (task {task.name!r}), got {traj.dim}"
+        )
+    if spec.follows_object:
+        raise InputError(f"trajectory: task {task.name!r} follows the object; give one target")
 
 
 @dataclass(frozen=True, eq=False)
@@ -437,6 +485,11 @@ class Mission:
             ``dynamics.integration_step_s``); dynamic only.
         observer_time_constant: The time constant ``T`` (s) of the current observer
             (:mod:`uvms.simulation.observer`), or ``None`` (no estimate, no feed-forward).
+        has_object: Whether the mission has an object (``[object]``); without one,
+            ``object_position`` is a placeholder that no task refers to (checked) and the
+            summary, figures and replays leave the object out.
+        success: What success is (:class:`uvms.simulation.success.SuccessSpec`; default:
+            every equality task met at the end, no limit violated at any time).
         hqp_ramp, hqp_regularization: ``"hqp"``'s options (:class:`uvms.Controller`); the
             other methods ignore them.
     """
@@ -465,6 +518,8 @@ class Mission:
     velocity_gains: VelocityGains | None = None
     integration_step: float | None = None
     observer_time_constant: float | None = None
+    has_object: bool = True
+    success: SuccessSpec = field(default_factory=SuccessSpec)
     hqp_ramp: bool = False
     hqp_regularization: float = 0.0
 
@@ -513,6 +568,8 @@ class Mission:
                 f"duration: {self.duration:g} s is more than the {MAX_STEPS:,} steps of "
                 f"dt = {self.dt:g} s a mission may have"
             )
+        if self.model == "dynamic":
+            _check_dynamic(self)
         if not isinstance(self.tasks, tuple | list) or not self.tasks:
             raise InputError(f"tasks: expected a sequence of TaskSpec, got {self.tasks!r}")
         for i, spec in enumerate(self.tasks):
@@ -521,10 +578,17 @@ class Mission:
                     f"tasks[{i}]: expected a TaskSpec (uvms.simulation.mission.TaskSpec(task)), "
                     f"got {type(spec).__name__}"
                 )
+        for spec in self.tasks:
+            spec.task.check_robot(self.robot)  # the same check on every backend
         names = [spec.task.name for spec in self.tasks]
         dupes = sorted({n for n in names if names.count(n) > 1})
         if dupes:
             raise InputError(f"tasks: duplicate task names {dupes}; give each a distinct 'name'")
+        if not isinstance(self.success, SuccessSpec):
+            raise InputError(f"success: expected a SuccessSpec, got {type(self.success).__name__}")
+        self.success.check([spec.task for spec in self.tasks], self.duration)
+        if not self.has_object:
+            _check_no_object(self)
         q0 = self.robot.check_q(self.q0, "q0")
         far = far_component(q0, "q0", MAX_POSITION_M, "m for the position, rad for the angles")
         if far is not None:  # the run would count as diverged from its first step
@@ -593,6 +657,48 @@ class Mission:
         raise InputError(f"model: expected 'kinematic' or 'dynamic', got {model!r}")
 
 
+def _check_no_object(mission: Mission) -> None:
+    """Nothing refers to the object of a mission without one."""
+    if mission.object_velocity is not None:
+        raise InputError("object_velocity: the mission has no object")
+    for i, spec in enumerate(mission.tasks):
+        why = _needs_object(spec)
+        if why is not None:
+            raise InputError(f"tasks[{i}]: {why}, and the mission has no object")
+
+
+def _needs_object(spec: TaskSpec) -> str | None:
+    """Why a task refers to the mission's object, or ``None``."""
+    if spec.follows_object:
+        return f"task {spec.task.name!r} targets the object"
+    if spec.activation.when == "near":
+        return f"task {spec.task.name!r} is assigned near the object (when = 'near')"
+    if spec.task.uses_object:
+        return f"task {spec.task.name!r} looks at the object"
+    return None
+
+
+def _check_dynamic(mission: Mission) -> None:
+    """The dynamic model's own bounds: its integration step (as the file's key) and the work
+    it makes, and a current observer it can run (:func:`check_dynamic_observer`)."""
+    step = mission.integration_step
+    if isinstance(step, bool) or not isinstance(step, int | float | np.floating):
+        raise InputError(f"integration_step: expected a number of seconds, got {step!r}")
+    if not MIN_DT_S <= step <= MAX_DT_S:  # also NaN
+        raise InputError(
+            f"integration_step: expected a step in [{MIN_DT_S:g}, {MAX_DT_S:g}] s, got {step}"
+        )
+    total = mission.steps * mission.n_inner
+    if total > MAX_STEPS:
+        raise InputError(
+            f"integration_step: {total:.3g} integration steps (duration / integration_step) are "
+            f"more than the {MAX_STEPS:,} a mission may have"
+        )
+    assert mission.robot.dynamics is not None  # checked by the caller
+    if mission.observer_time_constant is not None:
+        check_dynamic_observer(mission.robot.dynamics.vehicle)
+
+
 def _check_method(method: str) -> None:
     if method not in METHODS:
         raise ControlError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
@@ -611,7 +717,7 @@ def _context(m: _MissionSchema, robot: Robot) -> TaskContext:
     """The mission as the task entries see it (:class:`uvms.tasks.file_keys.TaskContext`)."""
     seabed: Seabed | None = None
     try:
-        if isinstance(m.seabed, _FlatSeabedSchema):
+        if m.seabed is not None and m.seabed.depth_m is not None:
             seabed = Seabed.flat(m.seabed.depth_m)
         elif m.seabed is not None:
             seabed = Seabed(np.array(m.seabed.point_m), np.array(m.seabed.normal))
@@ -621,7 +727,9 @@ def _context(m: _MissionSchema, robot: Robot) -> TaskContext:
     obstacles = tuple(Sphere(np.array(o.centre_m), o.radius_m) for o in m.obstacles)
     return TaskContext(
         robot=robot,
-        object_in_world=frozen(np.array(m.object.position_m, dtype=float)),
+        object_in_world=None
+        if m.object is None
+        else frozen(np.array(m.object.position_m, dtype=float)),
         start_in_world=frozen(np.array(m.initial.position_m, dtype=float)),
         seabed=seabed,
         obstacles=obstacles,
@@ -629,12 +737,22 @@ def _context(m: _MissionSchema, robot: Robot) -> TaskContext:
 
 
 def _task_from(
-    spec: _TaskSchema, index: int, m: _MissionSchema, context: TaskContext, path: str | None
+    spec: _TaskSchema,
+    index: int,
+    m: _MissionSchema,
+    context: TaskContext,
+    path: str | None,
+    tolerance_override: list[float] | None = None,
 ) -> TaskSpec:
-    """One task entry: the common keys here, the type's own by its schema and ``from_file``."""
+    """One task entry: the common keys here, the type's own by its schema and ``from_file``
+    (``tolerance_override``: its tolerance from the ``[success]`` table)."""
     key = f"tasks[{index}]"
     cls = TASK_TYPES[spec.type]
     own = dict(spec.model_extra or {})
+    waypoints: tuple[list[float], list[list[float]]] | None = None
+    if spec.trajectory is not None:
+        own, times, points = _waypoints(cls, own, spec.trajectory, path, key)
+        waypoints = (times, points)
     try:
         keys = validate(cls.file_keys, own, None)
         task = cls.from_file(keys, context, k1=spec.k1, k2=spec.k2, name=spec.name)
@@ -647,6 +765,8 @@ def _task_from(
     except ConfigError as exc:
         sub = f"{key}.{exc.key}" if exc.key else key
         msg = exc.bare_message
+        if waypoints is not None and (exc.key or "").startswith(("target_m", "target_deg")):
+            sub, msg = f"{key}.trajectory", f"points: {msg}"
         if msg == "unknown key":
             own_keys = ", ".join(cls.file_keys.model_fields) or "no keys of its own"
             msg = (
@@ -669,7 +789,18 @@ def _task_from(
             f"loop of task {task.name!r} is unstable (its error grows by |1 - k2 dt| per "
             f"step); use k2 < {2.0 / m.dt_s:.3g} 1/s or a smaller dt_s",
         )
-    tolerance = spec.tolerance
+    if m.object is None and (activation.when == "near" or task.uses_object):
+        sub = ".activation.when" if activation.when == "near" else ".type"
+        raise ConfigError(
+            f"task {task.name!r} {'is assigned near' if sub != '.type' else 'looks at'} the "
+            "object, and the mission has no [object] table",
+            key=key + sub,
+        )
+    trajectory = None
+    if waypoints is not None:
+        times, points = waypoints
+        trajectory = _trajectory_of(task, times, points, context.robot, key + ".trajectory")
+    tolerance = spec.tolerance if tolerance_override is None else tolerance_override
     try:
         return TaskSpec(
             task=task,
@@ -677,9 +808,98 @@ def _task_from(
             activation=activation,
             follows_object=keys.follows_object,
             tolerance=None if tolerance is None else tuple(tolerance),
+            trajectory=trajectory,
         )
     except InputError as exc:
+        if str(exc).startswith("trajectory: "):
+            raise ConfigError(
+                str(exc).removeprefix("trajectory: "), key=key + ".trajectory"
+            ) from None
         raise ConfigError(str(exc).removeprefix("tolerance: "), key=key + ".tolerance") from None
+
+
+# --------------------------------------------------------------------------- trajectories
+
+
+#: The target keys a trajectory stands in for.
+_TARGET_KEYS = (
+    "target",
+    "target_m",
+    "target_deg",
+    "lower_m",
+    "upper_m",
+    "buffer_m",
+    "lower_deg",
+    "upper_deg",
+    "buffer_deg",
+)
+
+
+def _waypoints(
+    cls: type[Task], own: dict[str, Any], schema: TrajectorySchema, path: str | None, key: str
+) -> tuple[dict[str, Any], list[float], list[list[float]]]:
+    """The entry's own keys with the trajectory's last point as the target (the task is built
+    as the equality it is at the end of its trajectory), and the waypoints (file units)."""
+    given = [k for k in _TARGET_KEYS if k in own]
+    if given:
+        raise ConfigError(
+            f"give trajectory or {given[0]}, not both (the trajectory is the target)",
+            key=f"{key}.{given[0]}",
+        )
+    fields = cls.file_keys.model_fields
+    units = [k for k in ("target_m", "target_deg") if k in fields]
+    if not units:
+        raise ConfigError(
+            f"a {cls.type_name} task has no target for a trajectory to replace",
+            key=f"{key}.trajectory",
+        )
+    times, points = read_waypoints(schema, path, f"{key}.trajectory")
+    last = points[-1] if points else []
+    if len(units) == 2:  # a pose: 3 positions (m), then 3 angles (deg)
+        return {**own, "target_m": last[:3], "target_deg": last[3:]}, times, points
+    return {**own, units[0]: last}, times, points
+
+
+def _trajectory_of(
+    task: Task, times: list[float], points: list[list[float]], robot: Robot, key: str
+) -> Trajectory:
+    """The trajectory of a task entry in SI units (its points checked as its target is)."""
+    from uvms.simulation.summary import row_units
+
+    degrees = np.array(row_units(task)) == "deg"
+    try:
+        values = np.array(points, dtype=np.float64).reshape(len(points), task.dim)
+    except ValueError:
+        sizes = sorted({len(p) for p in points})
+        raise ConfigError(
+            f"expected {task.dim} values per point (task {task.name!r}), got {sizes}", key=key
+        ) from None
+    if isinstance(task, JointConfiguration):
+        for k, point in enumerate(np.radians(values)):
+            outside = robot.outside_range(point)
+            if outside:
+                raise ConfigError(
+                    f"point {k} is outside the joint range of robot {robot.name}: {outside}",
+                    key=key,
+                )
+    elif np.any(np.abs(values[:, degrees]) > MAX_ANGLE_DEG):
+        raise ConfigError(f"expected angles within +-{MAX_ANGLE_DEG:g} deg", key=key)
+    try:
+        return Trajectory(np.array(times), np.where(degrees, np.radians(values), values))
+    except InputError as exc:
+        raise ConfigError(str(exc).removeprefix("trajectory: "), key=key) from None
+
+
+def _entry_name(entry: _TaskSchema) -> str:
+    """A task entry's name: its ``name``, else its type's default."""
+    return entry.name or TASK_TYPES[entry.type].default_name
+
+
+def _success_of(m: _MissionSchema) -> tuple[SuccessSpec, dict[str, list[float]]]:
+    """The mission's success rule and the tolerances its ``[success]`` table gives."""
+    names = [_entry_name(t) for t in m.tasks]
+    own = [t.tolerance is not None for t in m.tasks]
+    return success_from_schema(m.success, names, own)
 
 
 def _warn(path: str | None, key: str, message: str) -> None:
@@ -734,7 +954,7 @@ def _robot_file(ref: str, path: str | None) -> str:
         )
     if not p.is_absolute() and path is not None:
         p = Path(path).parent / p
-    if not p.is_file():
+    if not p.exists():  # a FIFO or a device is refused by the reader, naming its kind
         hint = f" (the bundled robot is robot = '{p.stem}')" if p.stem in names else ""
         raise ConfigError(
             f"no robot file {str(p)!r} (a path is relative to the mission file){hint}",
@@ -773,17 +993,36 @@ def _check_steps(m: _MissionSchema) -> int:
     return steps
 
 
-def _check_long(steps: int, columns: int, allowed: bool) -> None:
-    if steps <= LONG_MISSION_STEPS or allowed:
+def _check_long(steps: int, columns: int, allowed: bool, inner: int = 0) -> None:
+    """Refuse a long mission unless allowed, with its estimate: more than
+    :data:`LONG_MISSION_STEPS` control steps, or as many integration steps of the dynamic
+    model (``inner`` per control step; each counted as one step of the estimate), or more
+    than :data:`MAX_STEPS` integration steps even when allowed."""
+    integration = steps * inner
+    per_step = f" ({inner:,} per control step of dt_s)"
+    if integration > MAX_STEPS:
+        raise ConfigError(
+            f"{integration:.3g} integration steps{per_step} are more than the {MAX_STEPS:,} a "
+            f"mission may have (about {_duration(MAX_STEPS / REFERENCE_STEPS_PER_S)} at "
+            f"{REFERENCE_STEPS_PER_S:,} steps/s); use a larger integration_step_s or a shorter "
+            "duration_s",
+            key="simulation.integration_step_s",
+        )
+    if max(steps, integration) <= LONG_MISSION_STEPS or allowed:
         return
     gib = (steps + 1) * columns * 8 / 2**30
+    work = f"{steps:,} steps (duration_s / dt_s)"
+    key = "duration_s"
+    if integration > LONG_MISSION_STEPS:
+        work = f"{integration:,} integration steps{per_step} and {steps:,} control steps"
+        key = "simulation.integration_step_s"
     raise ConfigError(
-        f"{steps:,} steps (duration_s / dt_s) is a long mission (more than "
-        f"{LONG_MISSION_STEPS:,}): about {_duration(steps / REFERENCE_STEPS_PER_S)} of wall "
-        f"time at {REFERENCE_STEPS_PER_S:,} steps/s, and a {gib:.2g} GiB log in memory "
+        f"{work} is a long mission (more than {LONG_MISSION_STEPS:,}): about "
+        f"{_duration((steps + integration) / REFERENCE_STEPS_PER_S)} of wall time at "
+        f"{REFERENCE_STEPS_PER_S:,} steps/s, and a {gib:.2g} GiB log in memory "
         "(uvms run --stream keeps memory bounded); to run it, set allow_long = true in the "
         "mission or pass --allow-long",
-        key="duration_s",
+        key=key,
     )
 
 
@@ -907,7 +1146,16 @@ def mission_from_dict(
                 )
             limits[6:] = np.radians(lim.joint_velocity_deg_s)
         context = _context(m, robot)
-        specs = tuple(_task_from(t, i, m, context, path) for i, t in enumerate(m.tasks))
+        success, tolerances = _success_of(m)
+        specs = tuple(
+            _task_from(t, i, m, context, path, tolerances.get(_entry_name(t)))
+            for i, t in enumerate(m.tasks)
+        )
+        try:
+            success.check([s.task for s in specs], m.duration_s)
+        except InputError as exc:
+            where, _, msg = str(exc).partition(": ")
+            raise ConfigError(msg, key=where) from None
         disturbances = None
         if m.disturbances is not None:
             _check_disturbances(m.disturbances, m.dt_s)
@@ -930,16 +1178,23 @@ def mission_from_dict(
             except InputError as exc:
                 raise ConfigError(str(exc), key="simulation.velocity_controller") from None
         columns = len(log_columns(robot, [s.task for s in specs]))
+        moving = m.object is not None and m.object.velocity_m_s is not None
+        inner = 0
+        if sim.model == "dynamic":
+            assert robot.dynamics is not None
+            inner = inner_steps(m.dt_s, sim.integration_step_s or robot.dynamics.integration_step)
         _check_long(
             steps,
-            columns + (3 if m.object.velocity_m_s is not None else 0),
+            columns + (3 if moving else 0),
             allow_long or m.allow_long,
+            inner,
         )
+        obj = m.object
         return Mission(
             name=m.name,
             robot=robot,
             q0=q0,
-            object_position=np.array(m.object.position_m),
+            object_position=np.zeros(3) if obj is None else np.array(obj.position_m),
             dt=m.dt_s,
             duration=m.duration_s,
             tasks=specs,
@@ -952,7 +1207,7 @@ def mission_from_dict(
             description=m.description,
             source=path,
             object_velocity=(
-                None if m.object.velocity_m_s is None else np.array(m.object.velocity_m_s)
+                None if obj is None or obj.velocity_m_s is None else np.array(obj.velocity_m_s)
             ),
             disturbances=disturbances,
             saturation=lim.saturation,
@@ -966,6 +1221,8 @@ def mission_from_dict(
                 if m.control.current_observer is None
                 else m.control.current_observer.time_constant_s
             ),
+            has_object=obj is not None,
+            success=success,
             hqp_ramp=m.control.hqp_ramp,
             hqp_regularization=float(m.control.hqp_regularization),
         )
@@ -973,8 +1230,20 @@ def mission_from_dict(
         if exc.path is None and path is not None:
             raise ConfigError(exc.bare_message, path=path, key=exc.key) from None
         raise
-    except InputError as exc:
+    except (InputError, UnsupportedError) as exc:  # from Mission: its argument, as a file key
+        name, _, message = str(exc).partition(": ")
+        if name in _FILE_KEYS:
+            raise ConfigError(message, path=path, key=_FILE_KEYS[name]) from None
         raise ConfigError(str(exc), path=path, key="tasks") from None
+
+
+#: The file key of each :class:`Mission` argument an error of the mission's checks names.
+_FILE_KEYS = {
+    "integration_step": "simulation.integration_step_s",
+    "control.current_observer": "control.current_observer",
+    "disturbances.stuck_joint": "disturbances.stuck_joint",
+    "simulation.model": "simulation.model",
+}
 
 
 def bundled_missions() -> list[str]:

@@ -177,8 +177,8 @@ class _MissionRun:
 
     Args:
         mission: The mission.
-        stack_only: Pack the problem for its task stack only (a method whose solve is not
-            compiled, ``"hqp"``: the NumPy reference solves it).
+        stack_only: Pack the problem for its task stack only (``"hqp"``, whose solve is not a
+            priority code: :func:`.hqp.hqp_solve_phase` or the NumPy reference).
         opaque: Pack a task without a compiled description as opaque rows.
 
     Raises:
@@ -397,7 +397,7 @@ class NumpySolve:
 
 class ReferenceSolveRunner(_MissionRun):
     """A mission whose solve is the NumPy reference controller (module docstring): the
-    ``"numpy"`` backend of :func:`uvms.simulate`, and the runner of ``"hqp"`` missions.
+    ``"numpy"`` backend of :func:`uvms.simulate`.
 
     A task without a compiled description (:mod:`uvms.tasks.compiled`; a tool's wrapper, a
     user's class) runs here too: its rows are packed opaque (:data:`.layout.G_OPAQUE`) and its
@@ -511,7 +511,7 @@ class _OpaqueTasks:
         true = State(m.robot, self._q, obj)
         measured = true if noise is None else State(m.robot, self._q + noise, obj)
         for i, rows in zip(self._indices, self._rows, strict=True):
-            self._sigma[rows] = m.tasks[i].task.value(measured)
+            self._sigma[rows] = m.tasks[i].task.bounded_value(measured)
         self._true = true
 
     def references(self, r: Any, t: float) -> None:
@@ -525,7 +525,7 @@ class _OpaqueTasks:
                 md.prof_code[i], md.prof_param[i, 0], md.prof_param[i, 1], t - st.activated[i]
             )
             start = st.start[rows].copy()
-            if md.moving and spec.follows_object:
+            if (md.moving and spec.follows_object) or spec.trajectory is not None:
                 ref = spec.task.reference(start, s, s_dot, sc.trg[rows], sc.trate[rows])
             else:
                 ref = spec.task.reference(start, s, s_dot)
@@ -543,9 +543,9 @@ class _OpaqueTasks:
             cols = self._lay.task_error(i)
             bounds = task.bounds
             if bounds is not None:
-                row[cols] = margin(task.value(true), bounds[0], bounds[1])
+                row[cols] = margin(task.bounded_value(true), bounds[0], bounds[1])
             elif st.active[i] != 0:
-                following = r.md.moving and spec.follows_object
+                following = (r.md.moving and spec.follows_object) or spec.trajectory is not None
                 row[cols] = task.error(true, sc.trg[rows].copy() if following else None)
             else:
                 row[cols] = 0.0

@@ -20,9 +20,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from uvms.errors import InputError, OutputError
-from uvms.viz.figures import atomic_path
 from uvms.viz.html.extras import SceneExtras
 from uvms.viz.html.payload import DEFAULT_MAX_FRAMES, replay_payload
+from uvms.viz.style import atomic_path
 
 if TYPE_CHECKING:
     from uvms.simulation.result import Result
@@ -112,7 +112,8 @@ def save_html_replay(
     the forward kinematics, the grasper, the object and the paths in the NED world frame; a
     timeline (play, pause, speed, a slider; space and the arrow keys); and plots of each
     task's error and of the activations and the limits, linked to the timeline. The scene
-    draws at most ``max_frames`` log rows; the plots and their read-outs use every row.
+    draws at most ``max_frames`` log rows; the plots and their read-outs use every row (every
+    k-th of a run too long for a browser, said on the page: ``payload.MAX_PLOT_VALUES``).
 
     Args:
         result: A run of :func:`uvms.simulate`.

@@ -75,6 +75,7 @@
         return Object.assign({}, s, {
           values: decode(s.values),
           which: s.which ? decode(s.which) : null,
+          t: s.t ? decode(s.t) : null, // a series at rows of its own (a limit's values)
         });
       }),
     });
@@ -89,8 +90,16 @@
   document.getElementById("title").textContent = DATA.title;
   document.getElementById("subtitle").textContent =
     (DATA.description ? DATA.description + " — " : "") +
-    "step " + DATA.dt_s + " s, " + (master.t.length - 1) + " steps, " +
-    "world frame NED (x north, y east, z down), m.";
+    "step " + DATA.dt_s + " s, " + (DATA.steps !== undefined ? DATA.steps : master.t.length - 1) +
+    " steps, world frame NED (x north, y east, z down), m.";
+  if (DATA.thinning) {
+    // The plots of a very long run keep every k-th logged row (payload.MAX_PLOT_VALUES).
+    const th = DATA.thinning;
+    document.querySelector("#plot-tools span").textContent =
+      "click or drag a plot to move the time; the plots and read-outs show every " +
+      ordinal(th.every) + " of " + th.logged_rows.map(function (n) { return n.toLocaleString("en-US"); }).join(", ") +
+      " logged rows (the page's size bound, docs/replay.md); log.csv holds them all";
+  }
 
   // -- the 3-D scene --------------------------------------------------------------------------
   const sceneBox = document.getElementById("scene-box");
@@ -466,7 +475,7 @@
     track(robot.drop.material, 0.6);
     scene.add(robot.drop);
     // The object (one per run when it moves, else only the first run's).
-    if (r === 0 || run.frames.objectMoves) {
+    if (SC.has_object && (r === 0 || run.frames.objectMoves)) {
       const objMat = track(new THREE.MeshLambertMaterial({ color: SC.colors.object, transparent: true, opacity: 1 }), 1);
       robot.object = new THREE.Mesh(new THREE.OctahedronGeometry(0.07), objMat);
       scene.add(robot.object);
@@ -552,16 +561,16 @@
     const items = [];
     if (DATA.compare) {
       runs.forEach(function (run, i) {
-        items.push('<div class="run" data-run="' + i + '"><span class="sw" style="background:' + run.color + '"></span>' +
+        items.push('<div class="run" data-run="' + i + '"><span class="sw" style="background:' + escapeHtml(run.color) + '"></span>' +
           escapeHtml(run.label) + "</div>");
       });
       items.push('<div class="hint">click a method to draw it solid, the others ghosted</div>');
     } else {
-      items.push('<div><span class="sw" style="background:' + runs[0].color + '"></span>vehicle (box, body axes x_b y_b z_b) and its path</div>');
+      items.push('<div><span class="sw" style="background:' + escapeHtml(runs[0].color) + '"></span>vehicle (box, body axes x_b y_b z_b) and its path</div>');
       items.push('<div><span class="sw" style="background:#3a3a3a"></span>arm (links between frame origins)</div>');
     }
-    items.push('<div><span class="sw" style="background:' + SC.colors.grasper + '"></span>grasper (frame) and its path</div>');
-    items.push('<div><span class="sw" style="background:' + SC.colors.object + '"></span>object</div>');
+    items.push('<div><span class="sw" style="background:' + escapeHtml(SC.colors.grasper) + '"></span>grasper (frame) and its path</div>');
+    if (SC.has_object) items.push('<div><span class="sw" style="background:' + escapeHtml(SC.colors.object) + '"></span>object</div>');
     items.push('<div class="hint">grid: the horizontal plane z = ' + upper.z.toFixed(2) + " m (NED, down), the floor of the view</div>");
     if (EX.seabed_z_m !== null) items.push('<div><span class="sw" style="background:#c8b48a"></span>seabed</div>');
     if (EX.obstacles.length) items.push('<div><span class="sw" style="background:#8e6fb5"></span>obstacles</div>');
@@ -614,6 +623,10 @@
     if (a >= 1e4 || a < 1e-3) return v.toExponential(3);
     return v.toPrecision(4);
   }
+  function ordinal(k) {
+    const t = k % 100;
+    return k + (t >= 11 && t <= 13 ? "th" : { 1: "st", 2: "nd", 3: "rd" }[k % 10] || "th");
+  }
   function escapeHtml(s) {
     return String(s).replace(/[&<>"']/g, function (c) {
       return { "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" }[c];
@@ -638,8 +651,9 @@
     plotBox.appendChild(wrap);
     const plot = { spec: spec, wrap: wrap, canvas: cv, readout: readout, back: document.createElement("canvas"), w: 0, h: 0 };
     readout.innerHTML = spec.series.map(function (s, i) {
-      return '<span class="item" data-series="' + i + '"><span class="sw" style="background:' + s.color +
-        (s.dash.length ? ";background:repeating-linear-gradient(90deg," + s.color + " 0 5px,transparent 5px 8px)" : "") +
+      const color = escapeHtml(s.color);
+      return '<span class="item" data-series="' + i + '"><span class="sw" style="background:' + color +
+        (s.dash.length ? ";background:repeating-linear-gradient(90deg," + color + " 0 5px,transparent 5px 8px)" : "") +
         '"></span><span class="name">' + escapeHtml(s.label) + '</span>: <span class="val"></span></span>';
     }).join("");
     plot.valueNodes = Array.prototype.slice.call(readout.querySelectorAll(".val"));
@@ -710,7 +724,10 @@
         }
       }
     });
-    if (spec.kind === "activation") {
+    if (spec.range) {
+      lo = spec.range[0]; // a limit: its values and the bounds they come near (the payload's)
+      hi = spec.range[1];
+    } else if (spec.kind === "activation") {
       lo = -0.05;
       hi = 1.05;
     } else if (spec.kind === "limits") {
@@ -774,6 +791,20 @@
       ctx.lineTo(w - M.right, Math.round(yOf(0)) + 0.5);
       ctx.stroke();
     }
+    // Reference lines: a limit's bounds (solid) and the inner edges of its buffer (dashed).
+    ctx.save();
+    (spec.hlines || []).forEach(function (hl) {
+      if (hl.value < lo || hl.value > hi) return;
+      const y = Math.round(yOf(hl.value)) + 0.5;
+      ctx.strokeStyle = hl.color;
+      ctx.lineWidth = hl.dash.length ? 1 : 1.4;
+      ctx.setLineDash(hl.dash);
+      ctx.beginPath();
+      ctx.moveTo(M.left, y);
+      ctx.lineTo(w - M.right, y);
+      ctx.stroke();
+    });
+    ctx.restore();
     ctx.strokeStyle = "#999";
     ctx.strokeRect(M.left + 0.5, M.top + 0.5, w - M.left - M.right, h - M.top - M.bottom);
     // Events: a task switched on or off.
@@ -796,7 +827,7 @@
     ctx.rect(M.left, M.top, w - M.left - M.right, h - M.top - M.bottom);
     ctx.clip();
     spec.series.forEach(function (s) {
-      const t = runs[s.run].t;
+      const t = s.t || runs[s.run].t;
       ctx.strokeStyle = s.color;
       ctx.lineWidth = 1.5;
       ctx.setLineDash(s.dash);
@@ -861,13 +892,13 @@
     ctx.stroke();
     const f = plotTransform(plot);
     plot.spec.series.forEach(function (s) {
-      const run = runs[s.run];
-      const i = nearest(run.t, state.t);
+      const t = s.t || runs[s.run].t;
+      const i = nearest(t, state.t);
       const v = f(s.values[i]);
       if (!isFinite(v) || v < plot.lo || v > plot.hi) return;
       ctx.fillStyle = s.color;
       ctx.beginPath();
-      ctx.arc(xOf(plot, run.t[i]), plot.yOf(v), 3, 0, 2 * Math.PI);
+      ctx.arc(xOf(plot, t[i]), plot.yOf(v), 3, 0, 2 * Math.PI);
       ctx.fill();
     });
   }
@@ -875,8 +906,7 @@
   function updateReadout(plot) {
     const unit = plot.spec.unit ? " " + plot.spec.unit : "";
     plot.spec.series.forEach(function (s, k) {
-      const run = runs[s.run];
-      const i = nearest(run.t, state.t);
+      const i = nearest(s.t || runs[s.run].t, state.t);
       let text = fmtValue(s.values[i]) + unit;
       if (s.which) text += " (" + s.names[s.which[i]] + ")";
       plot.valueNodes[k].textContent = text;
@@ -931,16 +961,24 @@
   (function eventList() {
     const list = document.getElementById("events");
     const ticks = document.getElementById("event-ticks");
+    // One button per task row that switched (a group of its switches): a click jumps to
+    // its next switch, in turn.
     if (!events.length) {
       list.innerHTML = '<span class="muted">no task switched on or off after the start</span>';
     } else {
       list.innerHTML = "<span class=\"muted\">jump to:</span> " + events.map(function (e, i) {
-        return '<button class="event" data-i="' + i + '">t = ' + e.t.toFixed(2) + " s: " + escapeHtml(e.label) + "</button>";
+        const n = e.times.length;
+        const when = n === 1 ? "t = " + e.t.toFixed(2) + " s" : n + " switches from t = " + e.t.toFixed(2) + " s";
+        return '<button class="event' + (e.chattering ? " chattering" : "") + '" data-i="' + i + '">' +
+          escapeHtml(e.label) + ": " + when + "</button>";
       }).join(" ");
       list.querySelectorAll("button.event").forEach(function (b) {
+        let next = 0;
         b.addEventListener("click", function () {
+          const e = events[Number(b.dataset.i)];
           pause();
-          setTime(events[Number(b.dataset.i)].t);
+          setTime(e.times[next % e.times.length]);
+          next += 1;
           b.blur();
         });
       });
@@ -961,11 +999,17 @@
         if (keys.indexOf(k) < 0 && (v === null || typeof v !== "object" || Array.isArray(v))) keys.push(k);
       });
     });
+    // Every value is text: numbers formatted, everything else (list items too) escaped.
     function cell(v) {
       if (v === null || v === undefined) return "–";
       if (typeof v === "number") return fmtValue(v);
-      if (Array.isArray(v)) return "[" + v.map(function (x) { return typeof x === "number" ? fmtValue(x) : String(x); }).join(", ") + "]";
+      if (Array.isArray(v)) return "[" + v.map(item).join(", ") + "]";
       return escapeHtml(String(v));
+    }
+    function item(x) {
+      if (typeof x === "number") return fmtValue(x);
+      if (x === null) return "null";
+      return escapeHtml(typeof x === "object" ? JSON.stringify(x) : String(x));
     }
     let html = "<table><thead><tr><th>summary</th>" + runs.map(function (r) {
       return "<th>" + escapeHtml(r.label) + "</th>";
@@ -1000,7 +1044,8 @@
     tmpB.set(F.objectPosition[3 * k], F.objectPosition[3 * k + 1], F.objectPosition[3 * k + 2]);
     timeText.textContent = "t = " + state.t.toFixed(2) + " s / " + T1.toFixed(2) + " s";
     stamp.innerHTML =
-      "t = " + state.t.toFixed(2) + " s<br>|grasper − object| = " + tmpA.distanceTo(tmpB).toFixed(3) + " m" +
+      "t = " + state.t.toFixed(2) + " s" +
+      (SC.has_object ? "<br>|grasper − object| = " + tmpA.distanceTo(tmpB).toFixed(3) + " m" : "") +
       (DATA.compare ? " (" + escapeHtml(focus.run.label) + ")" : "") +
       '<br><span class="muted">scene: frame ' + (k + 1) + "/" + F.count + " at t = " + F.t[k].toFixed(2) + " s</span>";
     refreshPlots();
