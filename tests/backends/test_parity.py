@@ -37,7 +37,7 @@ from uvms.simulation.mission import _MissionSchema, mission_from_dict
 from uvms.tasks import TASK_TYPES, Task
 
 STEP_TOL = 1e-10
-#: The methods with a compiled twin ("hqp" calls DAQP: NumPy only).
+#: The methods of the compiled step ("hqp" has its own compiled step: .hqp).
 COMPILED = tuple(METHOD_CODES)
 LOG_TOL = 1e-9
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -83,17 +83,8 @@ def _dynamic_in_a_current() -> dict[str, Any]:
 
 
 def assert_runs_agree(mission: Mission) -> None:
-    """Both backends on ``mission``: logs to LOG_TOL, summaries equal (floats to LOG_TOL).
-
-    A method without a compiled twin ("hqp") is refused by name on ``backend="numba"``, and
-    ``"auto"`` runs the reference and says so."""
-    if mission.method not in METHOD_CODES:
-        with pytest.raises(uvms.UnsupportedError, match=mission.method):
-            uvms.simulate(mission, backend="numba")
-        with pytest.warns(uvms.BackendNotice, match=mission.method):
-            auto = uvms.simulate(mission)
-        assert auto.summary["backend"] == "numpy" and mission.method in auto.summary["backend_note"]
-        return
+    """Both backends on ``mission``: logs to LOG_TOL, summaries equal (floats to LOG_TOL);
+    every method, "hqp" too (its compiled solve is DAQP's C code)."""
     ref = uvms.simulate(mission, backend="numpy")
     fast = uvms.simulate(mission, backend="numba")
     assert fast.summary["backend"] == "numba" and ref.summary["backend"] == "numpy"
@@ -269,16 +260,16 @@ def test_hqp_feeds_daqp_the_same_rows_on_both_backends(
         return run(W, cinv_t, A, bl, bu, breaks, *a, **k)
 
     def compiled_rows(ctrl: Controller) -> tuple[np.ndarray, ...] | None:
-        c = ctrl._compiled
-        rows, nb = int(c._counts[0]), int(c._counts[1])
-        total = int(c._breaks[nb - 1]) if nb else 0
+        hw = ctrl._compiled._hw
+        rows, nb = int(hw.counts[0]), int(hw.counts[1])
+        total = int(hw.breaks[nb - 1]) if nb else 0
         if nb <= 1:
             return None
         return (
-            c._A[:rows].copy(),
-            c._bl[:total].copy(),
-            c._bu[:total].copy(),
-            c._breaks[:nb].copy(),
+            hw.A[:rows].copy(),
+            hw.bl[:total].copy(),
+            hw.bu[:total].copy(),
+            hw.breaks[:nb].astype(np.int32),
         )
 
     monkeypatch.setattr(hqp_module, "solve_rows", spy)
@@ -329,6 +320,14 @@ def test_hqp_feeds_daqp_the_same_rows_on_both_backends(
                 for a, b in zip(ref.last_activations, fast.last_activations, strict=True):
                     np.testing.assert_allclose(b, a, rtol=0, atol=STEP_TOL)
     assert compared >= 60
+
+
+def test_hqp_runs_alike_on_both_backends_on_paper_grasp_limits() -> None:
+    """The whole bundled mission under "hqp" (25 s; joint, altitude and pitch limits active,
+    the velocity box binding): the compiled loop (closed-form levels where they are exact,
+    its own factorisations, DAQP's C code) against the NumPy loop (DAQP's Python binding on
+    every QP): logs to LOG_TOL (2.7e-10 measured), summaries equal."""
+    assert_runs_agree(uvms.load_mission("paper-grasp-limits").with_method("hqp"))
 
 
 def test_hqp_steps_alike_on_both_backends_on_a_mission() -> None:

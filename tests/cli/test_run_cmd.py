@@ -144,26 +144,22 @@ def test_a_model_comparison_runs_twice_into_its_folder_titled_as_models(tmp_path
     assert "methods side by side" not in page
 
 
-def test_compare_on_the_compiled_backend_runs_what_it_can_and_says_what_it_left_out(
-    tmp_path: Path,
-) -> None:
+def test_compare_on_the_compiled_backend_runs_every_method(tmp_path: Path) -> None:
     # Issue 27: `uvms compare paper-grasp --backend numba` always failed ("hqp ... the compiled
-    # loop cannot") with no hint.
+    # loop cannot") with no hint; since issue 23 the compiled loop runs "hqp" too.
     out = tmp_path / "cmp"
     proc = _uvms(
         "compare", str(_short_mission(tmp_path, 0.1)), "--backend", "numba", "--out", str(out)
     )
     assert proc.returncode == 0, proc.stderr
     warned = [line for line in proc.stderr.splitlines() if line.startswith("uvms: warning:")]
-    assert len(warned) == 1 and "backend 'numba' cannot run method 'hqp'" in warned[0], warned
-    assert "compared without it" in warned[0]
+    assert warned == [], warned
     table = (out / "compare.md").read_text()
-    for method in ("paper", "augmented", "classical", "icat"):
+    for method in ("paper", "augmented", "classical", "icat", "hqp"):
         assert f"| {method} |" in table
-    assert "| hqp |" not in table
-    assert "Left out: hqp (backend 'numba' cannot run it:" in table
+    assert "Left out" not in table
     rows = (out / "compare.csv").read_text().splitlines()
-    assert [r.split(",")[0] for r in rows[1:]] == ["paper", "augmented", "classical", "icat"]
+    assert [r.split(",")[0] for r in rows[1:]] == ["paper", "augmented", "classical", "icat", "hqp"]
 
 
 def test_compare_model_dynamic_on_a_robot_without_dynamics_exits_2_in_one_line(

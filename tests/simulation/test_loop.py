@@ -155,7 +155,7 @@ ANGLE_RUNS = [
     ("classical", "numpy"),
     ("icat", "numba"),
     ("icat", "numpy"),
-    ("hqp", "numpy"),
+    ("hqp", "numba"),
 ]
 
 
