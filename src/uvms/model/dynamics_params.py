@@ -214,7 +214,12 @@ class ThrusterParams:
 
 @dataclass(frozen=True, eq=False)
 class ArmLinkParams:
-    """A part of the arm for its weight and buoyancy: mass and volume at one centre.
+    """A part of the arm as a rigid body in the water: mass, inertia, volume, added mass, drag.
+
+    The part is fixed to the chain frame ``F_frame`` (:mod:`uvms.model.chain`; frame 0 is the
+    arm base, fixed to the vehicle). Every vector and tensor is in ``F_frame``'s axes. The
+    coupled model (:mod:`uvms.dynamics.multibody`) uses all of it; the weight-and-buoyancy model
+    (:mod:`uvms.dynamics.arm_restoring`) uses the mass, the volume and their centres.
 
     Attributes:
         name: A label.
@@ -222,10 +227,20 @@ class ArmLinkParams:
             which does not move with the joints; n = the last link).
         mass: Dry mass, kg (>= 0).
         volume: Displaced volume, m^3 (>= 0).
-        centre: (3,) the point where its weight and buoyancy act, in ``F_i``, m.
+        centre: (3,) the centre of mass in ``F_i``, m.
+        inertia: (3, 3) inertia about the centre of mass, ``F_i`` axes, kg m^2 (a (6,) input is
+            ``[I_xx, I_yy, I_zz, I_xy, I_xz, I_yz]``; default zero: a point mass). Symmetric,
+            positive semi-definite.
+        centre_of_buoyancy: (3,) the centre of the displaced volume in ``F_i``, m (default:
+            ``centre``). Added mass and drag act there too.
+        added_mass: (6,) magnitudes at the centre of buoyancy, ``F_i`` axes: kg (x, y, z),
+            kg m^2 (about x, y, z) (default 0).
+        linear_damping: (6,) magnitudes, N s/m and N m s/rad, same point and axes (default 0).
+        quadratic_damping: (6,) magnitudes, N s^2/m^2 and N m s^2/rad^2 (default 0).
 
     Raises:
-        InputError: On a negative frame, mass or volume, or a wrong shape.
+        InputError: On a negative frame, mass or volume, a wrong shape, an inertia that is not
+            symmetric positive semi-definite, or a negative hydrodynamic coefficient.
     """
 
     name: str
@@ -233,6 +248,12 @@ class ArmLinkParams:
     mass: float
     volume: float
     centre: FloatArray
+    # None in, arrays out (``__post_init__``): the defaults of the docstring.
+    inertia: FloatArray = None  # type: ignore[assignment]
+    centre_of_buoyancy: FloatArray = None  # type: ignore[assignment]
+    added_mass: FloatArray = None  # type: ignore[assignment]
+    linear_damping: FloatArray = None  # type: ignore[assignment]
+    quadratic_damping: FloatArray = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         label = f"arm link '{self.name}'"
@@ -246,7 +267,38 @@ class ArmLinkParams:
                 raise InputError(f"{label}.{name}: expected a finite number >= 0, got {v!r}")
             object.__setattr__(self, name, v)
         object.__setattr__(self, "frame", int(self.frame))
-        object.__setattr__(self, "centre", frozen(as_vector(self.centre, f"{label}.centre", 3)))
+        centre = as_vector(self.centre, f"{label}.centre", 3)
+        object.__setattr__(self, "centre", frozen(centre))
+        object.__setattr__(self, "inertia", frozen(_inertia_tensor(self.inertia, label)))
+        cb = centre if self.centre_of_buoyancy is None else self.centre_of_buoyancy
+        cb_arr = as_vector(cb, f"{label}.centre_of_buoyancy", 3)
+        object.__setattr__(self, "centre_of_buoyancy", frozen(cb_arr.copy()))
+        for name in ("added_mass", "linear_damping", "quadratic_damping"):
+            value = getattr(self, name)
+            arr = (
+                np.zeros(6) if value is None else _non_negative_vector(value, f"{label}.{name}", 6)
+            )
+            object.__setattr__(self, name, frozen(arr))
+
+
+def _inertia_tensor(value: ArrayLike | None, label: str) -> FloatArray:
+    """(3, 3) symmetric positive semi-definite inertia from None, a (6,) or a (3, 3) input."""
+    if value is None:
+        return np.zeros((3, 3))
+    raw = np.asarray(value, dtype=np.float64)
+    if raw.shape == (6,):
+        v = as_vector(raw, f"{label}.inertia", 6)
+        tensor = np.array([[v[0], v[3], v[4]], [v[3], v[1], v[5]], [v[4], v[5], v[2]]])
+    else:
+        tensor = as_matrix(raw, f"{label}.inertia", (3, 3))
+    if not np.allclose(tensor, tensor.T, rtol=0.0, atol=1e-15):
+        raise InputError(f"{label}.inertia: expected a symmetric tensor, got {tensor.tolist()}")
+    scale = max(1.0, float(np.max(np.abs(tensor))))
+    if np.min(np.linalg.eigvalsh(tensor)) < -1e-12 * scale:
+        raise InputError(
+            f"{label}.inertia: expected a positive semi-definite tensor, got {tensor.tolist()}"
+        )
+    return tensor
 
 
 @dataclass(frozen=True, eq=False)
@@ -436,13 +488,29 @@ class ThrusterSchema(StrictModel):
 
 
 class ArmLinkSchema(StrictModel):
-    """One ``[[dynamics.arm_links]]`` entry: a part of the arm for its weight and buoyancy."""
+    """One ``[[dynamics.arm_links]]`` entry: a part of the arm, its rigid body and hydrodynamics."""
 
     name: str | None = None
     frame: StrictInt = Field(ge=0, description="index i of the chain frame F_i")
     mass_kg: NonNegativeNum
     volume_m3: NonNegativeNum
-    centre_m: Vec3 = Field(description="centre of mass and of volume, in F_i")
+    centre_m: Vec3 = Field(description="centre of mass (and of volume, by default), in F_i")
+    inertia_kg_m2: Vec6 | None = Field(
+        default=None, description="[I_xx, I_yy, I_zz, I_xy, I_xz, I_yz] about the centre of mass"
+    )
+    centre_of_buoyancy_m: Vec3 | None = Field(default=None, description="in F_i")
+    added_mass: Vec6 | None = Field(
+        default=None, description="magnitudes at the centre of buoyancy"
+    )
+    linear_damping: Vec6 | None = None
+    quadratic_damping: Vec6 | None = None
+
+    @field_validator("added_mass", "linear_damping", "quadratic_damping")
+    @classmethod
+    def _are_magnitudes(
+        cls, v: tuple[float, ...] | None, info: ValidationInfo
+    ) -> tuple[float, ...] | None:
+        return None if v is None else _magnitudes(str(info.field_name), v)
 
 
 class ServosSchema(StrictModel):
@@ -475,6 +543,11 @@ class DynamicsSchema(StrictModel):
     thrusters: list[ThrusterSchema] = Field(min_length=1)
     arm_links: list[ArmLinkSchema] = Field(default_factory=list)
     servos: ServosSchema | None = None
+
+
+def _given(**values: tuple[float, ...] | None) -> dict[str, FloatArray]:
+    """The keys a file gives, as arrays (the others keep their defaults)."""
+    return {k: np.array(v, dtype=np.float64) for k, v in values.items() if v is not None}
 
 
 def dynamics_from_schema(schema: DynamicsSchema, path: str | None = None) -> DynamicsParams:
@@ -538,6 +611,13 @@ def dynamics_from_schema(schema: DynamicsSchema, path: str | None = None) -> Dyn
                     mass=a.mass_kg,
                     volume=a.volume_m3,
                     centre=np.array(a.centre_m),
+                    **_given(
+                        inertia=a.inertia_kg_m2,
+                        centre_of_buoyancy=a.centre_of_buoyancy_m,
+                        added_mass=a.added_mass,
+                        linear_damping=a.linear_damping,
+                        quadratic_damping=a.quadratic_damping,
+                    ),
                 )
             )
         except InputError as exc:
