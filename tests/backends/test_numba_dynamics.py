@@ -102,6 +102,10 @@ def _cases() -> list[tuple[str, DynamicsModel]]:
                 chain=chain,
                 mount=mount,
                 controller_vehicle=mismatch,
+                controller_arm=tuple(
+                    replace(a, mass=1.1 * a.mass, volume=0.9 * a.volume, centre=a.centre + 0.01)
+                    for a in p.arm_links
+                ),
             ),
         ),
         (
@@ -247,5 +251,6 @@ def test_the_packed_parameters_hold_the_model() -> None:
     finite = np.isfinite(fp)
     assert np.all(finite[:O_ZLIM]) and np.all(finite[O_ZLIM + 6 :])
     assert np.all(np.isinf(fp[O_ZLIM : O_ZLIM + 6]))  # no integrator limit by default
-    np.testing.assert_array_equal(ip[7:11], [2, 1, 1, 2])  # z, y, y, -z: coordinate axes
-    np.testing.assert_array_equal(ip[11:], [0, 1, 2, 3, 4])  # the parts' frames
+    assert ip[7] == 0  # the controller's arm model is the plant's
+    np.testing.assert_array_equal(ip[8:12], [2, 1, 1, 2])  # z, y, y, -z: coordinate axes
+    np.testing.assert_array_equal(ip[12:], [0, 1, 2, 3, 4])  # the parts' frames

@@ -518,3 +518,28 @@ def test_bad_arguments_are_input_errors(
     )  # type: ignore[arg-type]
     with pytest.raises(InputError, match="frame 3 does not exist"):
         DynamicsModel(two, VelocityGains.uniform(1.0), chain=short)
+
+
+def test_the_controllers_arm_model_is_its_own(bluerov2, model_of) -> None:
+    # A controller that believes the arm 20 % heavier commands the difference of the two restoring
+    # terms more; the plant's acceleration under the same thrust is unchanged.
+    heavier = tuple(replace(a, mass=1.2 * a.mass) for a in bluerov2.arm_links)
+    exact = model_of(bluerov2, VelocityGains.uniform(2.0))
+    wrong = model_of(bluerov2, VelocityGains.uniform(2.0), controller_arm=heavier)
+    x = exact.initial_state(np.array([0, 0, 1, 0.1, -0.2, 0.3, 0.5, 1.0, -0.5, 0.2]))
+    u = np.zeros(10)
+    _, info_exact = exact.derivative(x, u, np.zeros(3), np.zeros(6))
+    _, info_wrong = wrong.derivative(x, u, np.zeros(3), np.zeros(6))
+    R = exact.layout.rotation(x)
+    joints = x[exact.layout.joints : exact.layout.joints + 4]
+    expected = wrong.restoring(R, joints, controller=True) - exact.restoring(R, joints, True)
+    np.testing.assert_allclose(info_wrong.tau_cmd - info_exact.tau_cmd, expected, atol=1e-12)
+    assert np.abs(expected).max() > 0.1
+    np.testing.assert_allclose(
+        wrong.restoring(R, joints), exact.restoring(R, joints), rtol=0, atol=0
+    )
+
+
+def test_a_controller_arm_with_other_parts_is_refused(bluerov2, model_of) -> None:
+    with pytest.raises(InputError, match="controller_arm"):
+        model_of(bluerov2, VelocityGains.uniform(2.0), controller_arm=bluerov2.arm_links[:2])

@@ -31,7 +31,8 @@ NumPy, written for clarity: the reference of :mod:`uvms.backends.numba.dynamics`
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -66,7 +67,7 @@ from uvms.dynamics.vehicle import (
 from uvms.dynamics.velocity_controller import VelocityGains, controller_wrench, integrator_rate
 from uvms.errors import InputError
 from uvms.model.chain import Chain, chain_frames
-from uvms.model.dynamics_params import DynamicsParams, VehicleParams
+from uvms.model.dynamics_params import ArmLinkParams, DynamicsParams, VehicleParams
 from uvms.model.rotations import euler_from_rotation, rotation_from_euler
 
 __all__ = ["Diagnostics", "DynamicsModel", "StageInfo", "inner_steps"]
@@ -139,10 +140,14 @@ class DynamicsModel:
             by default.
         controller_vehicle: The vehicle model the velocity controller believes in (default:
             ``params.vehicle``, an exact model).
+        controller_arm: The arm parts the velocity controller believes in, for its restoring
+            feed-forward (default: ``params.arm_links``, exact): the same parts (frames, in
+            order) with their own masses, volumes and centres (a model mismatch).
 
     Raises:
         InputError: If the arm parts name frames the chain does not have, the servos do not
-            match the joints, or the mount is not a rigid transform.
+            match the joints, the mount is not a rigid transform, or the controller's arm parts
+            are not the plant's parts (frames in order).
     """
 
     def __init__(
@@ -152,6 +157,7 @@ class DynamicsModel:
         chain: Chain | None = None,
         mount: ArrayLike | None = None,
         controller_vehicle: VehicleParams | None = None,
+        controller_arm: Sequence[ArmLinkParams] | None = None,
     ) -> None:
         if not isinstance(params, DynamicsParams):
             raise InputError(f"params: expected DynamicsParams, got {type(params).__name__}")
@@ -218,6 +224,19 @@ class DynamicsModel:
             np.array([a.centre for a in links]).reshape(len(links), 3)
         )
         self.link_weights = frozen(params.link_net_weights())
+        hat = links if controller_arm is None else tuple(controller_arm)
+        if [a.frame for a in hat] != [a.frame for a in links] or not all(
+            isinstance(a, ArmLinkParams) for a in hat
+        ):
+            raise InputError(
+                "controller_arm: expected the plant's arm parts (frames "
+                f"{[a.frame for a in links]}) with the controller's numbers, got frames "
+                f"{[getattr(a, 'frame', None) for a in hat]}"
+            )
+        #: The controller's model of the arm parts (its restoring feed-forward).
+        self.controller_arm = hat
+        self.link_weights_hat = frozen(replace(params, arm_links=hat).link_net_weights())
+        self.link_centres_hat = frozen(np.array([a.centre for a in hat]).reshape(len(hat), 3))
         s = params.servos
         self.servo_tc = frozen(np.zeros(0) if s is None else s.time_constant.copy())
         self.servo_rate = frozen(np.zeros(0) if s is None else s.rate_limit.copy())
@@ -258,17 +277,24 @@ class DynamicsModel:
         return q
 
     # -- the model's terms ---------------------------------------------------------------
-    def link_centres(self, joints: FloatArray) -> FloatArray:
-        """(k, 3) the arm parts' centres in the body frame at ``joints`` (rad), m."""
+    def link_centres(self, joints: FloatArray, controller: bool = False) -> FloatArray:
+        """(k, 3) the arm parts' centres in the body frame at ``joints`` (rad), m (the
+        controller's model of them if ``controller``)."""
         if self.link_frames.size == 0:
             return np.zeros((0, 3))
         if self.chain is None:
             frames = np.eye(4)[None]
         else:
             frames = chain_frames(self.chain, joints)
-        return link_centres_in_body(
-            self.mount, frames, self.link_frames, self.link_centres_in_frames
-        )
+        centres = self.link_centres_hat if controller else self.link_centres_in_frames
+        return link_centres_in_body(self.mount, frames, self.link_frames, centres)
+
+    def _arm_restoring(self, R: FloatArray, joints: FloatArray, controller: bool) -> FloatArray:
+        """(6,) the arm's term of ``g(eta, theta)``, the plant's or the controller's model."""
+        if not self.link_frames.size:
+            return np.zeros(6)
+        weights = self.link_weights_hat if controller else self.link_weights
+        return arm_restoring_forces(R, self.link_centres(joints, controller), weights)
 
     def restoring(
         self, R_world_body: FloatArray, joints: FloatArray, controller: bool = False
@@ -284,9 +310,7 @@ class DynamicsModel:
         W = self.weight_hat if controller else self.weight
         B = self.buoyancy_hat if controller else self.buoyancy
         g = restoring_forces(R_world_body, W, B, v.centre_of_gravity, v.centre_of_buoyancy)
-        if self.link_frames.size:
-            g = g + arm_restoring_forces(R_world_body, self.link_centres(joints), self.link_weights)
-        return g
+        return g + self._arm_restoring(R_world_body, joints, controller)
 
     def water_velocity(
         self, state: FloatArray, tau_body: FloatArray, nu_previous: FloatArray, dt: float
@@ -351,11 +375,11 @@ class DynamicsModel:
         rates = state[lay.joint_rates : lay.joint_rates + n]
         z = state[lay.integrator : lay.integrator + 6]
         R = rotation_of_quaternion(quat)
-        centres = self.link_centres(joints)
-        arm_g = (
-            arm_restoring_forces(R, centres, self.link_weights)
-            if self.link_frames.size
-            else np.zeros(6)
+        arm_g = self._arm_restoring(R, joints, controller=False)
+        arm_g_hat = (
+            arm_g
+            if self.controller_arm is self.params.arm_links
+            else self._arm_restoring(R, joints, controller=True)
         )
         v, cv = self.params.vehicle, self.controller_vehicle
         g_plant = (
@@ -375,7 +399,7 @@ class DynamicsModel:
             restoring_forces(
                 R, self.weight_hat, self.buoyancy_hat, cv.centre_of_gravity, cv.centre_of_buoyancy
             )
-            + arm_g
+            + arm_g_hat
         )
         tau_cmd = controller_wrench(
             self.M_hat,

@@ -16,7 +16,9 @@ reference's BLAS may group it otherwise: the twin agrees to round-off, not bit f
 Kernels: ``@jit`` (:mod:`._jit`: cached, no fastmath, NumPy's error model).
 
 Packed ``ip``: ``[n_joints, n_thrusters, n_links, feedforward_at_measured, ff_coriolis,
-ff_damping, ff_restoring, axis codes (n_joints), link frames (n_links)]``; an axis code is
+ff_damping, ff_restoring, arm_mismatch, axis codes (n_joints), link frames (n_links)]``
+(``arm_mismatch``: the controller's arm parts differ from the plant's, their own weights and
+centres are in ``fp``); an axis code is
 0/1/2 for exactly +-x/+-y/+-z (sign in ``fp``), 3 for any other axis (Rodrigues), as
 :func:`uvms.model.chain.axis_rotation` decides.
 
@@ -56,7 +58,8 @@ IP_FF_MEASURED = 3
 IP_FF_CORIOLIS = 4
 IP_FF_DAMPING = 5
 IP_FF_RESTORING = 6
-IP_HEADER = 7
+IP_ARM_HAT = 7
+IP_HEADER = 8
 
 AXIS_GENERAL = 3
 
@@ -80,17 +83,19 @@ O_KI = 190
 O_ZLIM = 196
 O_MOUNT = 202
 O_WARM = 218
-O_VAR = 219
+O_WARM_HAT = 219
+O_VAR = 220
 
 
 @jit
 def fp_offsets(nj, nt, nl):  # type: ignore[no-untyped-def]
     """Offsets of the size-dependent blocks of ``fp`` and its length.
 
-    Returns ``(T, Tpinv, fmax, frev, lw, lc, fixed, axes, asign, offs, tc, rate, acc, size)``:
-    ``T`` (6, nt) and ``Tpinv`` (nt, 6) row-major, thrust limits, link net weights (nl),
-    link centres (nl, 3), chain fixed transforms (nj+1, 4, 4), axes (nj, 3), axis signs (nj),
-    joint offsets (nj), servo time constants, rate and acceleration limits (nj each).
+    Returns ``(T, Tpinv, fmax, frev, lw, lc, fixed, axes, asign, offs, tc, rate, acc, lw_hat,
+    lc_hat, size)``: ``T`` (6, nt) and ``Tpinv`` (nt, 6) row-major, thrust limits, link net
+    weights (nl), link centres (nl, 3), chain fixed transforms (nj+1, 4, 4), axes (nj, 3), axis
+    signs (nj), joint offsets (nj), servo time constants, rate and acceleration limits (nj
+    each), the controller's link net weights (nl) and centres (nl, 3).
     """
     o_t = O_VAR
     o_tp = o_t + 6 * nt
@@ -105,10 +110,12 @@ def fp_offsets(nj, nt, nl):  # type: ignore[no-untyped-def]
     o_tc = o_offs + nj
     o_rate = o_tc + nj
     o_acc = o_rate + nj
-    size = o_acc + nj
+    o_lwh = o_acc + nj
+    o_lch = o_lwh + nl
+    size = o_lch + 3 * nl
     return (
         o_t, o_tp, o_fmax, o_frev, o_lw, o_lc, o_fixed, o_axes, o_asign, o_offs, o_tc,
-        o_rate, o_acc, size,
+        o_rate, o_acc, o_lwh, o_lch, size,
     )  # fmt: skip
 
 
@@ -165,6 +172,7 @@ def pack(model: DynamicsModel) -> tuple[FloatArray, IntArray]:
     fp[O_ZLIM : O_ZLIM + 6] = g.integrator_limit
     fp[O_MOUNT : O_MOUNT + 16] = model.mount.ravel()
     fp[O_WARM] = float(np.sum(model.link_weights))  # as the reference sums it
+    fp[O_WARM_HAT] = float(np.sum(model.link_weights_hat))
     (
         o_t,
         o_tp,
@@ -179,6 +187,8 @@ def pack(model: DynamicsModel) -> tuple[FloatArray, IntArray]:
         o_tc,
         o_rate,
         o_acc,
+        o_lwh,
+        o_lch,
         _,
     ) = offs
     fp[o_t : o_t + 6 * nt] = model.T.ravel()
@@ -187,6 +197,8 @@ def pack(model: DynamicsModel) -> tuple[FloatArray, IntArray]:
     fp[o_frev : o_frev + nt] = model.max_reverse
     fp[o_lw : o_lw + nl] = model.link_weights
     fp[o_lc : o_lc + 3 * nl] = model.link_centres_in_frames.ravel()
+    fp[o_lwh : o_lwh + nl] = model.link_weights_hat
+    fp[o_lch : o_lch + 3 * nl] = model.link_centres_hat.ravel()
     codes = np.full(nj, AXIS_GENERAL, dtype=np.int64)
     if model.chain is not None:
         ch = model.chain
@@ -210,6 +222,7 @@ def pack(model: DynamicsModel) -> tuple[FloatArray, IntArray]:
     ip[IP_FF_CORIOLIS] = int(g.feedforward_coriolis)
     ip[IP_FF_DAMPING] = int(g.feedforward_damping)
     ip[IP_FF_RESTORING] = int(g.feedforward_restoring)
+    ip[IP_ARM_HAT] = int(model.controller_arm is not model.params.arm_links)
     ip[IP_HEADER : IP_HEADER + nj] = codes
     ip[IP_HEADER + nj :] = model.link_frames
     return fp, ip
@@ -356,8 +369,10 @@ def _rotate_joint(  # type: ignore[no-untyped-def]
 
 
 @jit
-def arm_moment_kernel(x, fp, ip):  # type: ignore[no-untyped-def]
-    """``h_arm = sum_i w_i r_i`` in the body frame (:mod:`uvms.dynamics.arm_restoring`).
+def arm_moment_kernel(x, fp, ip, o_lw, o_lc):  # type: ignore[no-untyped-def]
+    """``h_arm = sum_i w_i r_i`` in the body frame (:mod:`uvms.dynamics.arm_restoring`), of the
+    parts whose net weights and centres start at ``fp[o_lw]`` and ``fp[o_lc]`` (the plant's or
+    the controller's).
 
     The chain frames ``F_0..F_n`` are composed in scalars (``F_{i+1} = F_i Rot_i X_{i+1}``,
     :func:`uvms.model.chain.chain_frames`), each part's weighted centre summed when its
@@ -366,7 +381,7 @@ def arm_moment_kernel(x, fp, ip):  # type: ignore[no-untyped-def]
     """
     nj, nt, nl = ip[IP_NJ], ip[IP_NT], ip[IP_NL]
     offs = fp_offsets(nj, nt, nl)
-    o_lw, o_lc, o_fixed = offs[4], offs[5], offs[6]
+    o_fixed = offs[6]
     o_axes, o_asign, o_offs = offs[7], offs[8], offs[9]
     f = o_fixed
     r00, r01, r02, p0 = fp[f], fp[f + 1], fp[f + 2], fp[f + 3]
@@ -441,13 +456,19 @@ def derivative_kernel(x, u, cw, ce, wext, fp, ip, work, xdot):  # type: ignore[n
     r20, r21, r22 = 2.0 * (a * c - w * b), 2.0 * (b * c + w * a), 1.0 - 2.0 * (a * a + b * b)
     k0, k1, k2 = r20, r21, r22
     n0, n1, n2, n3, n4, n5 = x[NU], x[NU + 1], x[NU + 2], x[NU + 3], x[NU + 4], x[NU + 5]
-    # Arm restoring term.
+    # Arm restoring term, the plant's (ga) and the controller's model of it (gh).
     ga0 = ga1 = ga2 = ga3 = ga4 = ga5 = 0.0
     if nl > 0:
-        h0, h1, h2 = arm_moment_kernel(x, fp, ip)
+        h0, h1, h2 = arm_moment_kernel(x, fp, ip, offs[4], offs[5])
         wsum = fp[O_WARM]
         ga0, ga1, ga2 = -wsum * k0, -wsum * k1, -wsum * k2
         ga3, ga4, ga5 = -(h1 * k2 - h2 * k1), -(h2 * k0 - h0 * k2), -(h0 * k1 - h1 * k0)
+    gh0, gh1, gh2, gh3, gh4, gh5 = ga0, ga1, ga2, ga3, ga4, ga5
+    if nl > 0 and ip[IP_ARM_HAT] == 1:
+        h0, h1, h2 = arm_moment_kernel(x, fp, ip, offs[13], offs[14])
+        wsum = fp[O_WARM_HAT]
+        gh0, gh1, gh2 = -wsum * k0, -wsum * k1, -wsum * k2
+        gh3, gh4, gh5 = -(h1 * k2 - h2 * k1), -(h2 * k0 - h0 * k2), -(h0 * k1 - h1 * k0)
     # Velocity controller.
     e0, e1, e2, e3, e4, e5 = u[0] - n0, u[1] - n1, u[2] - n2, u[3] - n3, u[4] - n4, u[5] - n5
     if ip[IP_FF_MEASURED] == 1:
@@ -477,8 +498,8 @@ def derivative_kernel(x, u, cw, ce, wext, fp, ip, work, xdot):  # type: ignore[n
         t5 = t5 + _damp(fp, O_DLH, O_DQH, 5, f5)
     if ip[IP_FF_RESTORING] == 1:
         g0, g1, g2, g3, g4, g5 = _restoring(k0, k1, k2, fp[O_WBH], fp[O_WBH + 1], fp, O_RGH, O_RBH)
-        t0, t1, t2 = t0 + (g0 + ga0), t1 + (g1 + ga1), t2 + (g2 + ga2)
-        t3, t4, t5 = t3 + (g3 + ga3), t4 + (g4 + ga4), t5 + (g5 + ga5)
+        t0, t1, t2 = t0 + (g0 + gh0), t1 + (g1 + gh1), t2 + (g2 + gh2)
+        t3, t4, t5 = t3 + (g3 + gh3), t4 + (g4 + gh4), t5 + (g5 + gh5)
     work[w_tauc], work[w_tauc + 1], work[w_tauc + 2] = t0, t1, t2
     work[w_tauc + 3], work[w_tauc + 4], work[w_tauc + 5] = t3, t4, t5
     # Allocation with saturation, then the applied wrench T f.
@@ -573,7 +594,7 @@ def water_velocity_kernel(x, tau, nu_prev, dt, fp, ip, out):  # type: ignore[no-
     n0, n1, n2, n3, n4, n5 = x[NU], x[NU + 1], x[NU + 2], x[NU + 3], x[NU + 4], x[NU + 5]
     ga0 = ga1 = ga2 = 0.0
     if nl > 0:
-        wsum = fp[O_WARM]
+        wsum = fp[O_WARM_HAT]  # the controller's model of the arm
         ga0, ga1, ga2 = -wsum * k0, -wsum * k1, -wsum * k2
     g0, g1, g2, _, _, _ = _restoring(k0, k1, k2, fp[O_WBH], fp[O_WBH + 1], fp, O_RGH, O_RBH)
     c0, c1, c2, _, _, _ = _coriolis(fp, O_MHAT, n0, n1, n2, n3, n4, n5)
