@@ -10,7 +10,9 @@ from uvms.dynamics.thrusters import (
     allocation_matrix,
     allocation_pseudo_inverse,
     command_from_thrust,
+    deadband,
     thrust_from_command,
+    thrust_rate,
 )
 from uvms.errors import InputError
 from uvms.model.dynamics_params import DynamicsParams, ThrusterParams
@@ -126,3 +128,61 @@ def test_a_tabled_thrust_curve_and_its_inverse() -> None:
         assert command_from_thrust([t], np.array([f]))[0] == pytest.approx(c, abs=1e-12)
     with pytest.raises(InputError, match="expected 1"):
         command_from_thrust([t], np.zeros(2))
+
+
+# -- a published table with a dead-band, and the lag -----------------------------------------
+
+T200_16V = ThrusterParams(
+    name="t200",
+    position=np.zeros(3),
+    direction=np.array([1.0, 0.0, 0.0]),
+    max_forward=51.485,
+    max_reverse=39.913,
+    curve_command=np.array([-1.0, -0.79, -0.48, -0.07, 0.07, 0.31, 0.57, 0.85, 0.91, 1.0]),
+    curve_thrust=np.array(
+        [-39.913, -28.832, -13.239, 0.0, 0.0, 8.532, 21.771, 41.678, 46.189, 51.485]
+    ),
+    time_constant=0.1,
+)
+
+
+def test_deadband_table_gives_no_thrust_inside_the_band_and_inverts_outside() -> None:
+    assert deadband(T200_16V) == (-0.07, 0.07)
+    for c in np.linspace(-0.07, 0.07, 15):
+        assert thrust_from_command(T200_16V, c) == 0.0
+    thrusts = np.concatenate(
+        [np.linspace(-39.913, -1e-6, 40), [0.0], np.linspace(1e-6, 51.485, 40)]
+    )
+    commands = command_from_thrust([T200_16V] * thrusts.size, thrusts)
+    back = np.array([thrust_from_command(T200_16V, c) for c in commands])
+    np.testing.assert_allclose(back, thrusts, rtol=0, atol=1e-9)
+    assert np.all(np.abs(commands[thrusts != 0]) > 0.07 - 1e-12)  # the band is stepped over
+    assert command_from_thrust([T200_16V], np.zeros(1))[0] == 0.0
+
+
+def test_a_table_flat_away_from_zero_is_refused() -> None:
+    def table(thrust: list[float]) -> ThrusterParams:
+        return ThrusterParams("t", np.zeros(3), np.array([1.0, 0, 0]), 10.0, 10.0,
+                              np.array([-1.0, 0.3, 0.5, 1.0]), np.array(thrust))  # fmt: skip
+
+    for thrust in ([-10.0, -4.0, -4.0, 10.0], [-10.0, 4.0, 4.0, 10.0]):
+        with pytest.raises(InputError, match="dead-band"):
+            table(thrust)
+    with pytest.raises(InputError, match="time_constant"):
+        ThrusterParams("lag", np.zeros(3), np.array([1.0, 0, 0]), 10.0, 10.0, time_constant=-1.0)
+
+
+def test_thrust_lags_its_command_as_a_first_order() -> None:
+    # Integrated exactly (matrix exponential of a scalar): f(t) = f_ss (1 - exp(-t / T)).
+    steady = np.array([20.0, -10.0, 5.0])
+    T = np.array([0.1, 0.2, 0.0])
+    f = np.zeros(3)
+    h = 1e-4
+    for _ in range(1000):  # 0.1 s, RK4 on the linear lag
+        k1 = thrust_rate(f, steady, T)
+        k2 = thrust_rate(f + 0.5 * h * k1, steady, T)
+        k3 = thrust_rate(f + 0.5 * h * k2, steady, T)
+        k4 = thrust_rate(f + h * k3, steady, T)
+        f = f + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    np.testing.assert_allclose(f[:2], steady[:2] * (1 - np.exp(-0.1 / T[:2])), rtol=1e-10)
+    assert f[2] == 0.0  # no lag: the caller sets it, its rate is 0

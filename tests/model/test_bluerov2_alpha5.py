@@ -245,8 +245,32 @@ def test_bundled_dynamics_are_von_benzons_table_a1_with_eight_thrusters(alpha5) 
     np.testing.assert_array_equal(d.vehicle.linear_damping, [13.7, 0.0, 33.0, 0.0, 0.8, 0.0])
     np.testing.assert_array_equal(d.vehicle.quadratic_damping, [141, 217, 190, 1.19, 0.47, 1.5])
     assert len(d.thrusters) == 8 and d.servos is not None and d.servos.n_joints == 4
-    assert sum(a.mass for a in d.arm_links) == pytest.approx(1.279)
-    assert sum(a.volume for a in d.arm_links) == pytest.approx(0.57e-3, rel=1e-3)
+    assert sum(a.mass for a in d.arm_links) == pytest.approx(1.279 + 0.110)  # links and jaws
+    assert sum(a.volume for a in d.arm_links) == pytest.approx(0.57e-3 + 4.07e-5, rel=1e-3)
+
+
+def test_bundled_thrusters_are_ardusubs_heavy_frame_with_the_t200_at_16_v(alpha5) -> None:
+    from uvms.dynamics.thrusters import allocate, allocation_matrix, allocation_pseudo_inverse
+
+    d = alpha5.dynamics
+    assert d is not None
+    # ArduSub's SUB_FRAME_VECTORED_6DOF: the vertical thrusters' forward thrust pushes down.
+    for t in d.thrusters[4:]:
+        np.testing.assert_array_equal(t.direction, [0.0, 0.0, 1.0])
+    for t in d.thrusters:  # the 16 V sheet of Blue Robotics' T200 data, dead-band 1472-1528 us
+        assert t.max_forward == pytest.approx(5.25 * 9.80665, abs=1e-3)
+        assert t.max_reverse == pytest.approx(4.07 * 9.80665, abs=1e-3)
+        assert t.curve_command is not None and t.curve_thrust is not None
+        assert np.interp([-0.07, 0.0, 0.07], t.curve_command, t.curve_thrust).tolist() == [0] * 3
+    T = allocation_matrix(np.array([t.position for t in d.thrusters]),
+                          np.array([t.direction for t in d.thrusters]))  # fmt: skip
+    T_pinv, _ = allocation_pseudo_inverse(T)
+    fwd = np.array([t.max_forward for t in d.thrusters])
+    rev = np.array([t.max_reverse for t in d.thrusters])
+    up, s_up = allocate(T_pinv, np.array([0, 0, -1e4, 0, 0, 0.0]), fwd, rev)
+    down, s_down = allocate(T_pinv, np.array([0, 0, 1e4, 0, 0, 0.0]), fwd, rev)
+    assert -(T @ up)[2] == pytest.approx(4 * 39.913, rel=1e-12)  # up: 4 x reverse
+    assert (T @ down)[2] == pytest.approx(4 * 51.485, rel=1e-12)  # down: 4 x forward
 
 
 def test_robcutt2_has_no_dynamics() -> None:
@@ -308,3 +332,10 @@ def test_bundled_arm_part_centres_are_the_urdf_parts_of_the_test_data_in_the_dh_
             np.array([a.centre for a in urdf_parts]),
         )
         np.testing.assert_allclose(ours, theirs, rtol=0, atol=2e-6)
+        # ... and every inertia tensor to 1e-9 kg m^2 (the URDF's diagonals, rotated)
+        for a, b in zip(parts, urdf_parts, strict=True):
+            R_ours = chain_frames(alpha5.arm, joints)[a.frame][:3, :3]
+            R_theirs = chain_frames(urdf_chain, joints)[b.frame][:3, :3]
+            np.testing.assert_allclose(
+                R_ours @ a.inertia @ R_ours.T, R_theirs @ b.inertia @ R_theirs.T, atol=1e-9
+            )

@@ -87,8 +87,8 @@ def test_the_bluerov2_file_holds_the_numbers_of_von_benzon_table_a1() -> None:
     assert p.servos is not None and p.servos.n_joints == 4
     masses = sum(a.mass for a in p.arm_links)
     volumes = sum(a.volume for a in p.arm_links)
-    assert masses == pytest.approx(1.27, abs=0.01)  # the Alpha 5: about 1.27 kg
-    assert volumes == pytest.approx(0.57e-3, abs=0.005e-3)  # and 0.57 L
+    assert masses == pytest.approx(1.27 + 0.11, abs=0.01)  # the Alpha 5 (1.27 kg) and its jaws
+    assert volumes == pytest.approx(0.57e-3 + 4.07e-5, abs=0.005e-3)  # 0.57 L and the jaws
 
 
 def test_negative_hydrodynamic_coefficients_are_refused_with_the_sign_convention() -> None:

@@ -16,9 +16,11 @@ between axes are kept, as :func:`uvms.simulation.integrate.saturate` keeps those
 is not optimal (a redistribution among the 8 thrusters could often reach more of the wrench)
 and when ``s < 1`` the feed-forward of the restoring forces is scaled too.
 
-Thrust curve (for logs): a command ``c`` in [-1, 1] gives ``f = max_forward c^2`` (c >= 0) or
+Thrust curve: a command ``c`` in [-1, 1] gives ``f = max_forward c^2`` (c >= 0) or
 ``-max_reverse c^2`` (c < 0), the quadratic law of a propeller whose speed follows the command;
-or a monotone table (linear in between) when the file gives one.
+or a monotone table (linear in between) when the file gives one, such as Blue Robotics'
+published T200 bollard thrust at a stated voltage, flat at zero over the speed controller's
+dead-band. A thrust lags its command's steady thrust by a first order (:func:`thrust_rate`).
 """
 
 from __future__ import annotations
@@ -36,7 +38,9 @@ __all__ = [
     "allocation_matrix",
     "allocation_pseudo_inverse",
     "command_from_thrust",
+    "deadband",
     "thrust_from_command",
+    "thrust_rate",
 ]
 
 
@@ -101,8 +105,35 @@ def thrust_from_command(thruster: ThrusterParams, command: float) -> float:
     return thruster.max_forward * c * c if c >= 0.0 else -thruster.max_reverse * c * c
 
 
+def _table_inverse(cmd: FloatArray, thr: FloatArray, thrust: float) -> float:
+    """The command of ``thrust`` on a monotone table, dead-band aware: 0 N is the command 0, a
+    thrust > 0 lies on the branch above the dead-band, one < 0 below it."""
+    if thrust == 0.0:
+        return 0.0
+    zero = np.flatnonzero(thr == 0.0)
+    if thrust > 0.0:
+        start = int(zero[-1]) if zero.size else 0
+        return float(np.interp(thrust, thr[start:], cmd[start:]))
+    stop = int(zero[0]) + 1 if zero.size else thr.shape[0]
+    return float(np.interp(thrust, thr[:stop], cmd[:stop]))
+
+
+def deadband(thruster: ThrusterParams) -> tuple[float, float]:
+    """``(c_low, c_high)``: the commands around 0 that give no thrust (``(0, 0)`` without a
+    table or with a table that has no flat segment at zero)."""
+    if thruster.curve_command is None or thruster.curve_thrust is None:
+        return 0.0, 0.0
+    zero = np.flatnonzero(thruster.curve_thrust == 0.0)
+    if zero.size < 2:
+        return 0.0, 0.0
+    return float(thruster.curve_command[zero[0]]), float(thruster.curve_command[zero[-1]])
+
+
 def command_from_thrust(thrusters: Sequence[ThrusterParams], thrust: FloatArray) -> FloatArray:
     """(n,) the commands in [-1, 1] that give ``thrust`` (N): the curve's inverse.
+
+    On a table with a dead-band, 0 N gives the command 0 and any other thrust the command on its
+    side of the band (the band is stepped over, as a thruster driver that knows its curve does).
 
     Args:
         thrusters: The n thrusters.
@@ -123,5 +154,20 @@ def command_from_thrust(thrusters: Sequence[ThrusterParams], thrust: FloatArray)
     )
     for j, t in enumerate(thrusters):
         if t.curve_command is not None and t.curve_thrust is not None:
-            out[j] = float(np.interp(f[j], t.curve_thrust, t.curve_command))
+            out[j] = _table_inverse(t.curve_command, t.curve_thrust, float(f[j]))
     return np.asarray(out, dtype=np.float64)
+
+
+def thrust_rate(thrust: FloatArray, steady: FloatArray, time_constant: FloatArray) -> FloatArray:
+    """(n,) ``f_dot = (f_ss - f) / T``: each thrust's first-order lag behind the steady thrust
+    ``f_ss`` of its command (N/s; a thruster with ``T = 0`` has no lag: the caller sets its thrust
+    to ``f_ss``, and its rate here is 0).
+
+    Args:
+        thrust: (n,) the thrusts now, N.
+        steady: (n,) the steady thrusts of the commands (:func:`thrust_from_command`), N.
+        time_constant: (n,) ``T``, s (>= 0).
+    """
+    lagged = time_constant > 0.0
+    safe = np.where(lagged, time_constant, 1.0)
+    return np.asarray(np.where(lagged, (steady - thrust) / safe, 0.0), dtype=np.float64)

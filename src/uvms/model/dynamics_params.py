@@ -155,7 +155,10 @@ class ThrusterParams:
         max_reverse: Largest thrust against ``d`` at full command, N (> 0, a magnitude).
         curve_command: (k,) increasing commands from -1 to 1, or ``None``.
         curve_thrust: (k,) increasing thrusts (N) at those commands, from ``-max_reverse``
-            to ``max_forward``, or ``None``.
+            to ``max_forward``, or ``None``; it may be flat at zero over one interval of
+            commands around 0, the electronic speed controller's dead-band.
+        time_constant: The first-order lag of the thrust behind its command, s (>= 0; 0 = no
+            lag).
 
     Raises:
         InputError: On a wrong shape, a non-unit direction, non-positive limits, or a curve
@@ -169,9 +172,14 @@ class ThrusterParams:
     max_reverse: float
     curve_command: FloatArray | None = None
     curve_thrust: FloatArray | None = None
+    time_constant: float = 0.0
 
     def __post_init__(self) -> None:
         label = f"thruster '{self.name}'"
+        tc = float(self.time_constant)
+        if not (math.isfinite(tc) and tc >= 0.0):
+            raise InputError(f"{label}.time_constant: expected a finite number >= 0, got {tc!r}")
+        object.__setattr__(self, "time_constant", tc)
         pos = as_vector(self.position, f"{label}.position", 3)
         d = as_vector(self.direction, f"{label}.direction", 3)
         norm = float(np.linalg.norm(d))
@@ -191,10 +199,18 @@ class ThrusterParams:
         thr = as_vector(self.curve_thrust, f"{label}.curve_thrust", cmd.shape[0])
         if cmd.shape[0] < 2:
             raise InputError(f"{label}.curve_command: expected at least 2 points")
-        if not (np.all(np.diff(cmd) > 0.0) and np.all(np.diff(thr) > 0.0)):
+        steps = np.diff(thr)
+        flat = np.flatnonzero(steps == 0.0)
+        if not (
+            np.all(np.diff(cmd) > 0.0)
+            and np.all(steps >= 0.0)
+            and all(thr[k] == 0.0 for k in flat)
+            and (flat.size == 0 or np.all(np.diff(flat) == 1))
+        ):
             raise InputError(
-                f"{label}: curve_command and curve_thrust must both be strictly increasing "
-                "(a monotone curve, so that a thrust maps to one command)"
+                f"{label}: curve_command must be strictly increasing and curve_thrust "
+                "increasing, flat only in one dead-band at zero thrust (so that a thrust "
+                "maps to one command)"
             )
         if cmd[0] != -1.0 or cmd[-1] != 1.0:
             raise InputError(
@@ -458,6 +474,9 @@ class ThrusterSchema(StrictModel):
     max_reverse_n: PositiveNum | None = None
     curve_command: list[Num] | None = None
     curve_thrust_n: list[Num] | None = None
+    time_constant_s: NonNegativeNum = Field(
+        default=0.0, description="first-order lag of the thrust behind its command"
+    )
 
     @model_validator(mode="after")
     def _limits_or_curve(self) -> ThrusterSchema:
@@ -597,6 +616,7 @@ def dynamics_from_schema(schema: DynamicsSchema, path: str | None = None) -> Dyn
                     max_reverse=rev,
                     curve_command=None if t.curve_command is None else np.array(t.curve_command),
                     curve_thrust=None if t.curve_thrust_n is None else np.array(t.curve_thrust_n),
+                    time_constant=t.time_constant_s,
                 )
             )
         except InputError as exc:
