@@ -59,6 +59,8 @@ def _urdf_centres(joints: np.ndarray) -> np.ndarray:
         J[:3, :3] = axis_rotation(axis, float(th))
         L = L @ origin @ J
         out.append(L[:3, :3] @ c + L[:3, 3])
+    # Reach's standard jaws: 0.0519 m beyond the end-effector base (m1_link + 0.09975 m)
+    out.append(L[:3, :3] @ np.array([0.0, 0.0, 0.09975 + 0.0519]) + L[:3, 3])
     return np.array(out)
 
 

@@ -267,8 +267,8 @@ def test_bundled_thrusters_are_ardusubs_heavy_frame_with_the_t200_at_16_v(alpha5
     T_pinv, _ = allocation_pseudo_inverse(T)
     fwd = np.array([t.max_forward for t in d.thrusters])
     rev = np.array([t.max_reverse for t in d.thrusters])
-    up, s_up = allocate(T_pinv, np.array([0, 0, -1e4, 0, 0, 0.0]), fwd, rev)
-    down, s_down = allocate(T_pinv, np.array([0, 0, 1e4, 0, 0, 0.0]), fwd, rev)
+    up, _ = allocate(T_pinv, np.array([0, 0, -1e4, 0, 0, 0.0]), fwd, rev)
+    down, _ = allocate(T_pinv, np.array([0, 0, 1e4, 0, 0, 0.0]), fwd, rev)
     assert -(T @ up)[2] == pytest.approx(4 * 39.913, rel=1e-12)  # up: 4 x reverse
     assert (T @ down)[2] == pytest.approx(4 * 51.485, rel=1e-12)  # down: 4 x forward
 

@@ -37,7 +37,10 @@ def _stiff(mission: Mission, bandwidth: float) -> Mission:
     robot = mission.robot
     params = robot.dynamics
     assert params is not None and params.servos is not None
-    thrusters = tuple(replace(t, max_forward=1e6, max_reverse=1e6) for t in params.thrusters)
+    thrusters = tuple(
+        replace(t, max_forward=1e6, max_reverse=1e6, curve_command=None, curve_thrust=None)
+        for t in params.thrusters
+    )
     servos = replace(params.servos, time_constant=np.full(robot.n_joints, 1.0 / bandwidth))
     stiff = replace(params, thrusters=thrusters, servos=servos)
     stiff_robot = replace(robot, chain=None, dynamics=stiff)  # a DH robot: its chain is rebuilt
