@@ -247,10 +247,10 @@ def test_the_compiled_step_checks_its_arguments_like_the_reference() -> None:
 def test_the_packed_parameters_hold_the_model() -> None:
     _, model = CASES[0]
     fp, ip = pack(model)
-    assert ip[0] == 4 and ip[1] == 8 and ip[2] == 5
+    assert ip[0] == 4 and ip[1] == 8 and ip[2] == 6  # the jaws are a part
     finite = np.isfinite(fp)
     assert np.all(finite[:O_ZLIM]) and np.all(finite[O_ZLIM + 6 :])
     assert np.all(np.isinf(fp[O_ZLIM : O_ZLIM + 6]))  # no integrator limit by default
     assert ip[7] == 0  # the controller's arm model is the plant's
     np.testing.assert_array_equal(ip[8:12], [2, 1, 1, 2])  # z, y, y, -z: coordinate axes
-    np.testing.assert_array_equal(ip[12:], [0, 1, 2, 3, 4])  # the parts' frames
+    np.testing.assert_array_equal(ip[12:], [0, 1, 2, 3, 4, 4])  # the parts' frames

@@ -30,7 +30,7 @@ def test_a_dynamic_mission_packs_its_columns_inner_steps_and_initial_state() -> 
     assert dyn_i[D_COL_ACTUAL] == layout.actual.start
     assert dyn_i[D_COL_THRUST] == layout.thrust.start
     assert dyn_i[D_COL_ERR] == layout.tracking_error == layout.width - 1
-    assert list(dyn_p[:3]) == [4, 8, 5]  # joints, thrusters, arm parts
+    assert list(dyn_p[:3]) == [4, 8, 6]  # joints, thrusters, arm parts (the jaws too)
     plant = DynamicPlant(mission)
     np.testing.assert_array_equal(dyn_s[: plant.state.shape[0]], plant.state)
 

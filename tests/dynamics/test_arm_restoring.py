@@ -180,6 +180,7 @@ def test_the_model_restoring_term_adds_the_arm_to_the_vehicle(
         R, model.weight, model.buoyancy, v.centre_of_gravity, v.centre_of_buoyancy
     ) + arm_restoring_forces(R, model.link_centres(joints), model.link_weights)
     np.testing.assert_allclose(model.restoring(R, joints), expected)
-    # The arm parts weigh about 6.96 N in water, the vehicle 0.98 N.
-    assert float(np.sum(model.link_weights)) == pytest.approx(6.96, abs=0.01)
-    assert model.restoring(np.eye(3), joints)[2] == pytest.approx(-(0.98 + 6.96), abs=0.01)
+    # The arm parts weigh about 7.64 N in water (6.96 N of links, 0.68 N of jaws), the vehicle
+    # 0.98 N.
+    assert float(np.sum(model.link_weights)) == pytest.approx(7.64, abs=0.01)
+    assert model.restoring(np.eye(3), joints)[2] == pytest.approx(-(0.98 + 7.64), abs=0.01)

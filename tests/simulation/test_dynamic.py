@@ -79,14 +79,15 @@ def test_the_dynamic_log_has_actual_velocities_thrusts_and_the_tracking_error() 
     err = np.linalg.norm(log[zeta] - actual, axis=1)
     np.testing.assert_allclose(log["tracking_error"], err, rtol=0, atol=1e-15)
     thrust = log[[f"thrust_{k}" for k in range(1, 9)]]
-    # At rest, commanded nothing, the vertical thrusters (T5-T8, forward thrust up) hold the
-    # system's net weight in water (it is heavy), the front pair most: the arm hangs forward.
+    # At rest, commanded nothing, the vertical thrusters (T5-T8, forward thrust down: ArduSub's
+    # Heavy frame) hold the system's net weight in water (it is heavy) in reverse, the front
+    # pair most: the arm hangs forward.
     d = mission.robot.dynamics
     assert d is not None
     net = d.vehicle.weight(d.gravity) - d.vehicle.buoyancy(d.gravity, d.water_density)
     net += float(np.sum(d.link_net_weights()))
-    assert np.sum(thrust[0, 4:]) == pytest.approx(net, rel=1e-6)
-    assert np.all(thrust[0, 4:6] > 0.0) and np.all(np.abs(thrust) <= 30.0)
+    assert np.sum(thrust[0, 4:]) == pytest.approx(-net, rel=1e-6)
+    assert np.all(thrust[0, 4:6] < 0.0) and np.all(np.abs(thrust) <= 39.913)
     s = res.summary
     assert s["model"] == "dynamic" and 0.0 < s["max_thrust_fraction"] <= 1.0
     rms = float(np.sqrt(np.mean(log["tracking_error"] ** 2)))
