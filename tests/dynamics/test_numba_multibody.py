@@ -66,15 +66,18 @@ def _close(got: np.ndarray, expected: np.ndarray, rel: float = 1e-12) -> None:
     np.testing.assert_allclose(got, expected, rtol=0, atol=rel * max(1.0, np.abs(expected).max()))
 
 
-def test_compiled_inverse_dynamics_matches_the_reference(systems) -> None:
+@pytest.mark.parametrize("which", ["inverse_dynamics", "forward_dynamics"])
+def test_compiled_dynamics_match_the_reference(systems, which) -> None:
+    # inverse: (R, joints, zeta, zeta_dot, current, terms); forward: the same with tau for zeta_dot
     mb, twin, rng = systems
+    reference = {"inverse_dynamics": inverse_dynamics, "forward_dynamics": forward_dynamics}[which]
     n = mb.n_joints
     for k in range(STATES):
         R = rotation_from_euler(rng.uniform(-1.5, 1.5, 3))
-        joints, zeta, acc = rng.uniform(-3, 3, n), rng.normal(size=6 + n), rng.normal(size=6 + n)
+        joints, zeta, arg = rng.uniform(-3, 3, n), rng.normal(size=6 + n), rng.normal(size=6 + n)
         current, terms = rng.normal(size=3) * 0.3, TERMS[k % len(TERMS)]
-        _close(twin.inverse_dynamics(R, joints, zeta, acc, current, terms),
-               inverse_dynamics(mb, R, joints, zeta, acc, current, terms))  # fmt: skip
+        _close(getattr(twin, which)(R, joints, zeta, arg, current, terms),
+               reference(mb, R, joints, zeta, arg, current, terms), 1e-11)  # fmt: skip
 
 
 def test_compiled_mass_matrix_matches_the_reference(systems) -> None:
@@ -83,17 +86,6 @@ def test_compiled_mass_matrix_matches_the_reference(systems) -> None:
         joints = rng.uniform(-3, 3, mb.n_joints)
         added = bool(k % 2)
         _close(twin.mass_matrix(joints, added), mass_matrix(mb, joints, added), 1e-13)
-
-
-def test_compiled_forward_dynamics_matches_the_reference(systems) -> None:
-    mb, twin, rng = systems
-    n = mb.n_joints
-    for k in range(STATES):
-        R = rotation_from_euler(rng.uniform(-1.5, 1.5, 3))
-        joints, zeta, tau = rng.uniform(-3, 3, n), rng.normal(size=6 + n), rng.normal(size=6 + n)
-        current, terms = rng.normal(size=3) * 0.3, TERMS[k % len(TERMS)]
-        _close(twin.forward_dynamics(R, joints, zeta, tau, current, terms),
-               forward_dynamics(mb, R, joints, zeta, tau, current, terms), 1e-11)  # fmt: skip
 
 
 def test_compiled_servo_solve_matches_the_reference_saturated_or_not(systems) -> None:

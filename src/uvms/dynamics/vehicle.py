@@ -45,6 +45,7 @@ import numpy as np
 
 from uvms._validation import FloatArray
 from uvms.dynamics._small import cross3
+from uvms.dynamics.spatial import rigid_inertia
 from uvms.model.rotations import skew
 
 __all__ = [
@@ -63,20 +64,15 @@ __all__ = [
 
 
 def rigid_body_mass_matrix(mass: float, inertia_cg: FloatArray, r_g: FloatArray) -> FloatArray:
-    """(6, 6) rigid-body inertia ``M_RB = [[m I, -m S(r_g)], [m S(r_g), I_g - m S(r_g)^2]]``.
+    """(6, 6) rigid-body inertia ``M_RB = [[m I, -m S(r_g)], [m S(r_g), I_g - m S(r_g)^2]]``
+    (:func:`uvms.dynamics.spatial.rigid_inertia`, the spatial inertia of any body).
 
     Args:
         mass: m, kg.
         inertia_cg: (3, 3) inertia about the centre of gravity, body axes, kg m^2.
         r_g: (3,) centre of gravity in the body frame, m.
     """
-    S = skew(r_g)
-    M = np.zeros((6, 6))
-    M[:3, :3] = mass * np.eye(3)
-    M[:3, 3:] = -mass * S
-    M[3:, :3] = mass * S
-    M[3:, 3:] = inertia_cg - mass * (S @ S)
-    return M
+    return rigid_inertia(mass, r_g, inertia_cg)
 
 
 def added_mass_matrix(added_mass: FloatArray) -> FloatArray:
