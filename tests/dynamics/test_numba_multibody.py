@@ -7,6 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from uvms.backends.numba.coupled import coupled_accelerations_kernel
 from uvms.backends.numba.multibody import NumbaMultibody
 from uvms.dynamics.multibody import (
     Terms,
@@ -106,3 +107,30 @@ def test_compiled_servo_solve_matches_the_reference_saturated_or_not(systems) ->
         _close(tau_c, tau, 1e-10)
         saturated += int(np.any(np.isclose(np.abs(tau), limit, rtol=0, atol=1e-12)))
     assert saturated > 0  # the saturated branch was exercised
+
+
+@pytest.mark.parametrize("saturating", [False, True], ids=["fast path", "saturated servos"])
+def test_coupled_accelerations_are_the_servo_solve_of_the_state(systems, saturating) -> None:
+    # the fast path (the vehicle's 6x6 block only) and its fall-back against the reference's
+    # servo solve on the full mass matrix and bias forces, with gravity, buoyancy and a current
+    mb, twin, rng = systems
+    n = mb.n_joints
+    if n == 0:
+        pytest.skip("no joints, no servos")
+    fast = 0
+    for _ in range(STATES):
+        R = rotation_from_euler(rng.uniform(-1.5, 1.5, 3))
+        joints, zeta = rng.uniform(-3, 3, n), rng.normal(size=6 + n)
+        current = rng.normal(size=3) * 0.3
+        tau_v, demand = rng.normal(size=6) * 10, rng.normal(size=n) * 3
+        limit = rng.uniform(0.001, 0.05, n) if saturating else np.full(n, 1e6)
+        M = mass_matrix(mb, joints)
+        h = inverse_dynamics(mb, R, joints, zeta, np.zeros(6 + n), current)
+        acc, tau = servo_accelerations(M, h, tau_v, demand, limit)
+        acc_c, tau_c = np.empty(6 + n), np.empty(n)
+        fast += coupled_accelerations_kernel(
+            twin.arrays, twin.work, R, joints, zeta, tau_v, demand, limit, current, acc_c, tau_c
+        )
+        _close(acc_c, acc, 1e-10)
+        _close(tau_c, tau, 1e-10)
+    assert fast == (0 if saturating else STATES)  # each branch taken where it should be

@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike
 from uvms._validation import FloatArray, as_vector
 from uvms.dynamics.sensors import Measurement
 from uvms.errors import InputError
-from uvms.model.rotations import rotation_from_euler, so3_exp
+from uvms.model.rotations import quaternion_from_rotation, rotation_from_euler, so3_exp
 
 __all__ = ["AttitudeFilter", "Innovation", "Navigator", "PositionFilter"]
 
@@ -206,3 +206,10 @@ class Navigator:
         """(6,) the estimated body velocity ``[R_hat^T v; w_m - b_hat]``."""
         return np.concatenate([self.attitude.R.T @ self.position.x[3:],
                                self.gyro - self.attitude.bias])  # fmt: skip
+
+    def measured_state(self) -> FloatArray:
+        """(13,) ``[p_hat, quat_hat, nu_hat]``: the state as the controller sees it (the
+        first entries of :mod:`uvms.dynamics.state`'s layout)."""
+        return np.concatenate(
+            [self.position_world, quaternion_from_rotation(self.attitude.R), self.nu()]
+        )

@@ -347,6 +347,47 @@ class DynamicsModel:
         )
         return damping_inverse(cv.linear_damping[:3], cv.quadratic_damping[:3], force[:3])
 
+    def controller_wrench_at(
+        self,
+        R_world_body: FloatArray,
+        nu: FloatArray,
+        joints: FloatArray,
+        integrator: FloatArray,
+        zeta_cmd: FloatArray,
+        current_estimate_world: FloatArray | None = None,
+    ) -> FloatArray:
+        """(6,) the low-level controller's wrench ``tau_c``
+        (:mod:`uvms.dynamics.velocity_controller`) at the attitude and body velocity it
+        measures, its own model's feed-forward.
+
+        Args:
+            R_world_body: (3, 3) the measured attitude; nu: (6,) the measured body velocity.
+            joints: (n,) the joint angles (its arm restoring term), rad.
+            integrator: (6,) ``z``; zeta_cmd: (6+n,) the command (its first six entries).
+            current_estimate_world: (3,) ``c_hat`` (its damping feed-forward at
+                ``v - [R^T c_hat, 0]``), or ``None``.
+        """
+        cv = self.controller_vehicle
+        err = zeta_cmd[:6] - nu
+        v_ff = zeta_cmd[:6] if self.gains.feedforward_at == "command" else nu
+        v_damp = v_ff
+        if current_estimate_world is not None:
+            v_damp = v_ff.copy()
+            v_damp[:3] = v_ff[:3] - R_world_body.T @ current_estimate_world
+        g_hat = restoring_forces(
+            R_world_body, self.weight_hat, self.buoyancy_hat, cv.centre_of_gravity,
+            cv.centre_of_buoyancy,
+        ) + self._arm_restoring(R_world_body, joints, controller=True)  # fmt: skip
+        return controller_wrench(
+            self.M_hat,
+            self.gains,
+            err,
+            integrator,
+            coriolis_forces(self.M_hat, v_ff),
+            damping_forces(cv.linear_damping, cv.quadratic_damping, v_damp),
+            g_hat,
+        )
+
     def derivative(
         self,
         state: FloatArray,
@@ -375,41 +416,12 @@ class DynamicsModel:
         rates = state[lay.joint_rates : lay.joint_rates + n]
         z = state[lay.integrator : lay.integrator + 6]
         R = rotation_of_quaternion(quat)
-        arm_g = self._arm_restoring(R, joints, controller=False)
-        arm_g_hat = (
-            arm_g
-            if self.controller_arm is self.params.arm_links
-            else self._arm_restoring(R, joints, controller=True)
-        )
-        v, cv = self.params.vehicle, self.controller_vehicle
-        g_plant = (
-            restoring_forces(
-                R, self.weight, self.buoyancy, v.centre_of_gravity, v.centre_of_buoyancy
-            )
-            + arm_g
-        )
-        # Low-level velocity controller (its own model, no knowledge of the current).
+        v = self.params.vehicle
+        g_plant = restoring_forces(
+            R, self.weight, self.buoyancy, v.centre_of_gravity, v.centre_of_buoyancy
+        ) + self._arm_restoring(R, joints, controller=False)
         err = zeta_cmd[:6] - nu
-        v_ff = zeta_cmd[:6] if self.gains.feedforward_at == "command" else nu
-        v_damp = v_ff
-        if current_estimate_world is not None:
-            v_damp = v_ff.copy()
-            v_damp[:3] = v_ff[:3] - R.T @ current_estimate_world
-        g_hat = (
-            restoring_forces(
-                R, self.weight_hat, self.buoyancy_hat, cv.centre_of_gravity, cv.centre_of_buoyancy
-            )
-            + arm_g_hat
-        )
-        tau_cmd = controller_wrench(
-            self.M_hat,
-            self.gains,
-            err,
-            z,
-            coriolis_forces(self.M_hat, v_ff),
-            damping_forces(cv.linear_damping, cv.quadratic_damping, v_damp),
-            g_hat,
-        )
+        tau_cmd = self.controller_wrench_at(R, nu, joints, z, zeta_cmd, current_estimate_world)
         thrust, scale = allocate(self.T_pinv, tau_cmd, self.max_forward, self.max_reverse)
         tau = self.T @ thrust
         # Plant.

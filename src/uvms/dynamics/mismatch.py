@@ -16,6 +16,7 @@ added mass                  x 1.25     strip theory and CFD differ by 20-30 %
 linear, quadratic damping   x 0.75     identified damping scatters by 25 % and more
 arm part masses             x 1.05     the datasheet's masses with cables and jaws
 arm part volumes            x 0.95     volumes from CAD, without the free-flooding gaps
+thrusters' dead-band        unknown    the driver inverts the table with the band closed
 ==========================  =========  ==============================================
 
 :func:`controller_model` applies it; :data:`EXACT` is no mismatch (the controller knows the
@@ -57,6 +58,7 @@ class ModelMismatch:
     damping: float = 1.0
     arm_mass: float = 1.0
     arm_volume: float = 1.0
+    thrust_deadband_known: bool = True
 
     def __post_init__(self) -> None:
         for name in ("vehicle_mass", "vehicle_volume", "added_mass", "damping", "arm_mass",
@@ -65,6 +67,12 @@ class ModelMismatch:
             if not (np.isfinite(value) and value > 0.0):
                 raise InputError(f"model_mismatch.{name}: expected a factor > 0, got {value!r}")
             object.__setattr__(self, name, value)
+        if not isinstance(self.thrust_deadband_known, bool | np.bool_):
+            raise InputError(
+                "model_mismatch.thrust_deadband_known: expected true or false, got "
+                f"{self.thrust_deadband_known!r}"
+            )
+        object.__setattr__(self, "thrust_deadband_known", bool(self.thrust_deadband_known))
         offset = as_vector(self.centre_of_buoyancy_offset, "model_mismatch.cb_offset", 3)
         object.__setattr__(self, "centre_of_buoyancy_offset", frozen(offset))
 
@@ -81,6 +89,7 @@ DEFAULT_MISMATCH = ModelMismatch(
     damping=0.75,
     arm_mass=1.05,
     arm_volume=0.95,
+    thrust_deadband_known=False,
 )
 
 
@@ -133,6 +142,7 @@ class ModelMismatchSchema(StrictModel):
     damping: Num = Field(default=DEFAULT_MISMATCH.damping, gt=0)
     arm_mass: Num = Field(default=DEFAULT_MISMATCH.arm_mass, gt=0)
     arm_volume: Num = Field(default=DEFAULT_MISMATCH.arm_volume, gt=0)
+    thrust_deadband_known: bool = DEFAULT_MISMATCH.thrust_deadband_known
 
 
 def mismatch_from_schema(schema: ModelMismatchSchema) -> ModelMismatch:
@@ -147,4 +157,5 @@ def mismatch_from_schema(schema: ModelMismatchSchema) -> ModelMismatch:
         damping=schema.damping,
         arm_mass=schema.arm_mass,
         arm_volume=schema.arm_volume,
+        thrust_deadband_known=schema.thrust_deadband_known,
     )

@@ -32,7 +32,14 @@ from uvms._validation import FloatArray, as_vector, frozen
 from uvms.errors import InputError
 from uvms.model.rotations import euler_from_rotation, wrap_angle
 
-__all__ = ["Measurement", "SensorSpec", "SensorSuite", "default_sensors"]
+__all__ = [
+    "Measurement",
+    "SensorSpec",
+    "SensorSuite",
+    "SensorTape",
+    "default_sensors",
+    "sensor_tape",
+]
 
 #: What each sensor kind measures and the size of its measurement.
 KINDS = {"dvl": 3, "gyro": 3, "ahrs": 3, "depth": 1, "usbl": 3}
@@ -140,23 +147,76 @@ class SensorSuite:
         v = as_vector(nu, "nu", 6)
         out = []
         for i, spec in enumerate(self.specs):
-            if t + 1e-12 < self._next[i]:
+            draws = self.draw(i, t)
+            if draws is None:
                 continue
-            self._count[i] += 1
-            self._next[i] = self._count[i] / spec.rate_hz
+            walk, noise, u = draws
             dt = 1.0 / spec.rate_hz
-            self._walk[i] = self._walk[i] + spec.bias_walk * math.sqrt(dt) * self._rng.normal(
-                size=self._walk[i].shape
-            )
-            noise = spec.noise * self._rng.normal(size=spec.noise.shape)
-            lost = self._rng.uniform() < spec.dropout
-            if lost:
+            self._walk[i] = self._walk[i] + spec.bias_walk * math.sqrt(dt) * walk
+            if u < spec.dropout:
                 continue
-            value = _truth(spec.kind, p, R, v) + self.bias(i) + noise
+            value = _truth(spec.kind, p, R, v) + self.bias(i) + spec.noise * noise
             if spec.kind == "ahrs":
                 value = wrap_angle(value)
             out.append(Measurement(spec.kind, float(t), np.asarray(value, dtype=np.float64)))
         return out
+
+    def draw(self, index: int, t: float) -> tuple[FloatArray, FloatArray, float] | None:
+        """Sensor ``index``'s random draws at ``t`` if a sample is due (``None`` if not): the
+        standard normals of its bias walk and of its noise, and the uniform of its dropout, in
+        that order from the suite's generator (the order :meth:`sample` and
+        :func:`sensor_tape` share)."""
+        spec = self.specs[index]
+        if t + 1e-12 < self._next[index]:
+            return None
+        self._count[index] += 1
+        self._next[index] = self._count[index] / spec.rate_hz
+        k = KINDS[spec.kind]
+        walk = self._rng.normal(size=k)
+        noise = self._rng.normal(size=k)
+        return walk, noise, float(self._rng.uniform())
+
+
+@dataclass(frozen=True, eq=False)
+class SensorTape:
+    """The random draws of a suite over given sample times, per sensor (the compiled sensors
+    read them: :mod:`uvms.backends.numba.navigation`).
+
+    Attributes:
+        walk: (n_sensors, samples, 3) the bias walk's standard normals (a sensor's first k
+            columns; ``samples`` the largest count of any sensor).
+        noise: (n_sensors, samples, 3) the noise's standard normals.
+        uniform: (n_sensors, samples) the dropout's uniforms.
+        count: (n_sensors,) the samples each sensor takes over the times.
+    """
+
+    walk: FloatArray
+    noise: FloatArray
+    uniform: FloatArray
+    count: np.ndarray
+
+
+def sensor_tape(specs: tuple[SensorSpec, ...], seed: int, times: FloatArray) -> SensorTape:
+    """The draws :meth:`SensorSuite.sample` would make at ``times`` (non-decreasing, s), in the
+    same order from the same seed."""
+    suite = SensorSuite(specs, seed)
+    rows: list[list[tuple[FloatArray, FloatArray, float]]] = [[] for _ in specs]
+    for t in times:
+        for i in range(len(specs)):
+            draws = suite.draw(i, float(t))
+            if draws is not None:
+                rows[i].append(draws)
+    m = max([1] + [len(r) for r in rows])
+    walk = np.zeros((len(specs), m, 3))
+    noise = np.zeros((len(specs), m, 3))
+    uniform = np.ones((len(specs), m))
+    for i, r in enumerate(rows):
+        for j, (w, e, u) in enumerate(r):
+            walk[i, j, : w.shape[0]] = w
+            noise[i, j, : e.shape[0]] = e
+            uniform[i, j] = u
+    count = np.array([len(r) for r in rows], dtype=np.int64)
+    return SensorTape(frozen(walk), frozen(noise), frozen(uniform), count)
 
 
 def _truth(kind: str, p: FloatArray, R: FloatArray, nu: FloatArray) -> FloatArray:

@@ -23,7 +23,7 @@ import numpy as np
 
 from uvms._validation import FloatArray
 
-__all__ = ["servo_acceleration"]
+__all__ = ["servo_acceleration", "servo_demand"]
 
 
 def servo_acceleration(
@@ -50,3 +50,15 @@ def servo_acceleration(
         np.clip((target - rates) / time_constant, -acceleration_limit, acceleration_limit),
         dtype=np.float64,
     )
+
+
+def servo_demand(
+    rates: FloatArray, rate_commands: FloatArray, time_constant: FloatArray, rate_limit: FloatArray
+) -> FloatArray:
+    """(n,) the acceleration each servo's velocity loop demands,
+    ``alpha = (clip(omega_cmd, +-omega_max) - omega) / T``, rad/s^2: the coupled model's
+    servos (:func:`uvms.dynamics.multibody.servo_accelerations` delivers it within the torque
+    limits, in place of the acceleration limit above).
+    """
+    target = np.clip(rate_commands, -rate_limit, rate_limit)
+    return np.asarray((target - rates) / time_constant, dtype=np.float64)

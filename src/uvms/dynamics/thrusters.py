@@ -37,6 +37,7 @@ __all__ = [
     "allocate",
     "allocation_matrix",
     "allocation_pseudo_inverse",
+    "closed_band",
     "command_from_thrust",
     "deadband",
     "thrust_from_command",
@@ -129,15 +130,35 @@ def deadband(thruster: ThrusterParams) -> tuple[float, float]:
     return float(thruster.curve_command[zero[0]]), float(thruster.curve_command[zero[-1]])
 
 
-def command_from_thrust(thrusters: Sequence[ThrusterParams], thrust: FloatArray) -> FloatArray:
+def closed_band(cmd: FloatArray, thr: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """A table's dead-band closed: its flat run at 0 N replaced by the one point (0, 0).
+
+    The curve a driver believes in when it does not know the band: its inverse puts a small
+    thrust inside the band (where the real thruster gives none). A table without a flat run
+    is returned as it is.
+    """
+    zero = np.flatnonzero(thr == 0.0)
+    if zero.size < 2:
+        return cmd, thr
+    keep = np.r_[np.arange(zero[0]), np.arange(zero[-1] + 1, thr.shape[0])]
+    at = int(zero[0])
+    return np.insert(cmd[keep], at, 0.0), np.insert(thr[keep], at, 0.0)
+
+
+def command_from_thrust(
+    thrusters: Sequence[ThrusterParams], thrust: FloatArray, deadband_known: bool = True
+) -> FloatArray:
     """(n,) the commands in [-1, 1] that give ``thrust`` (N): the curve's inverse.
 
     On a table with a dead-band, 0 N gives the command 0 and any other thrust the command on its
-    side of the band (the band is stepped over, as a thruster driver that knows its curve does).
+    side of the band (the band is stepped over, as a thruster driver that knows its curve does);
+    with ``deadband_known=False`` the inverse of :func:`closed_band`'s curve (a driver that does
+    not know the band: a thrust that small gets a command inside it).
 
     Args:
         thrusters: The n thrusters.
         thrust: (n,) thrusts within their limits, N.
+        deadband_known: Whether the inverse steps over the band.
 
     Raises:
         InputError: On a length mismatch.
@@ -154,7 +175,10 @@ def command_from_thrust(thrusters: Sequence[ThrusterParams], thrust: FloatArray)
     )
     for j, t in enumerate(thrusters):
         if t.curve_command is not None and t.curve_thrust is not None:
-            out[j] = _table_inverse(t.curve_command, t.curve_thrust, float(f[j]))
+            cmd, thr = t.curve_command, t.curve_thrust
+            if not deadband_known:
+                cmd, thr = closed_band(cmd, thr)
+            out[j] = _table_inverse(cmd, thr, float(f[j]))
     return np.asarray(out, dtype=np.float64)
 
 

@@ -22,10 +22,11 @@ from __future__ import annotations
 import numpy as np
 
 from uvms.dynamics.integrate import DynamicsModel
+from uvms.dynamics.realistic import RealisticModel
 from uvms.errors import InputError
 from uvms.simulation.mission import Mission
 
-__all__ = ["check_observer", "dynamics_model"]
+__all__ = ["check_observer", "dynamics_model", "realistic_model"]
 
 
 def dynamics_model(mission: Mission) -> DynamicsModel:
@@ -38,6 +39,29 @@ def dynamics_model(mission: Mission) -> DynamicsModel:
     if mission.model != "dynamic" or robot.dynamics is None or mission.velocity_gains is None:
         raise InputError(f"mission {mission.name!r}: not a dynamic mission (simulation.model)")
     return DynamicsModel(robot.dynamics, mission.velocity_gains, chain=robot.arm, mount=robot.mount)
+
+
+def realistic_model(mission: Mission) -> RealisticModel:
+    """The realistic model of a dynamic mission whose ``dynamics_options`` choose it
+    (:mod:`uvms.dynamics.options`: the coupled multibody, the thrusters' table and lag, the
+    controller's mismatched model).
+
+    Raises:
+        InputError: If the mission is kinematic or runs the ideal model.
+    """
+    robot = mission.robot
+    opts = mission.dynamics_options
+    if (
+        mission.model != "dynamic"
+        or opts is None
+        or not opts.realistic
+        or robot.dynamics is None
+        or mission.velocity_gains is None
+    ):
+        raise InputError(f"mission {mission.name!r}: not a realistic dynamic mission")
+    return RealisticModel(
+        robot.dynamics, mission.velocity_gains, robot.arm, robot.mount, mismatch=opts.mismatch
+    )
 
 
 def check_observer(mission: Mission, model: DynamicsModel) -> None:

@@ -41,6 +41,12 @@ from uvms._validation import FloatArray, as_matrix, as_vector, far_component, fr
 from uvms.control.damping import DAMPING_NAMES, DampingRule, resolve_damping
 from uvms.control.priority import METHODS
 from uvms.dynamics.integrate import inner_steps
+from uvms.dynamics.options import (
+    DynamicsOptions,
+    RealismSchema,
+    check_options,
+    options_from_schema,
+)
 from uvms.dynamics.velocity_controller import (
     VelocityControllerSchema,
     VelocityGains,
@@ -300,9 +306,10 @@ class _ObstacleSchema(StrictModel):
     radius_m: Annotated[Num, Field(gt=0.0, le=MAX_POSITION_M)]
 
 
-class _SimulationSchema(StrictModel):
+class _SimulationSchema(RealismSchema):
     # "kinematic": zeta applied exactly (the paper); "dynamic": the vehicle-manipulator's
-    # dynamics under the kinematic controller (uvms.dynamics, docs/dynamics.md).
+    # dynamics under the kinematic controller (uvms.dynamics, docs/dynamics.md); its model,
+    # navigation and mismatch: uvms.dynamics.options.RealismSchema.
     model: Literal["kinematic", "dynamic"] = "kinematic"
     integration_step_s: Annotated[Num, Field(gt=0.0, le=MAX_DT_S)] | None = None
     velocity_controller: VelocityControllerSchema | None = None
@@ -310,7 +317,7 @@ class _SimulationSchema(StrictModel):
     @model_validator(mode="after")
     def _used(self) -> _SimulationSchema:
         if self.model == "kinematic":
-            for key in ("integration_step_s", "velocity_controller"):
+            for key in ("integration_step_s", "velocity_controller", *RealismSchema.model_fields):
                 if key in self.model_fields_set:
                     raise ValueError(f"{key} applies to model = 'dynamic', not 'kinematic'")
         return self
@@ -433,6 +440,8 @@ class Mission:
             ``dynamics.integration_step_s``); dynamic only.
         observer_time_constant: The time constant ``T`` (s) of the current observer
             (:mod:`uvms.simulation.observer`), or ``None`` (no estimate, no feed-forward).
+        dynamics_options: The dynamic model's choice, ideal or realistic, and its navigation
+            (:class:`uvms.dynamics.options.DynamicsOptions`; ``None``: ideal); dynamic only.
     """
 
     name: str
@@ -459,6 +468,7 @@ class Mission:
     velocity_gains: VelocityGains | None = None
     integration_step: float | None = None
     observer_time_constant: float | None = None
+    dynamics_options: DynamicsOptions | None = None
 
     def __post_init__(self) -> None:
         tau = self.observer_time_constant
@@ -540,6 +550,7 @@ class Mission:
             dof = self.robot.dof
             weights = as_matrix(self.weights, "weights", (dof, dof))
             object.__setattr__(self, "weights", frozen(weights))
+        check_options(self)
 
     @property
     def steps(self) -> int:
@@ -579,7 +590,13 @@ class Mission:
         if model == self.model:
             return self
         if model == "kinematic":
-            return replace(self, model="kinematic", velocity_gains=None, integration_step=None)
+            return replace(
+                self,
+                model="kinematic",
+                velocity_gains=None,
+                integration_step=None,
+                dynamics_options=None,
+            )
         if model == "dynamic":
             return replace(self, model="dynamic")
         raise InputError(f"model: expected 'kinematic' or 'dynamic', got {model!r}")
@@ -921,6 +938,14 @@ def mission_from_dict(
                 gains = gains_from_schema(sim.velocity_controller)
             except InputError as exc:
                 raise ConfigError(str(exc), key="simulation.velocity_controller") from None
+        options = options_from_schema(sim) if sim.model == "dynamic" else None
+        if options is not None and options.estimate and disturbances is not None:
+            if disturbances.has_noise:
+                raise ConfigError(
+                    "navigation = 'estimate' takes its noise from [simulation.sensors], not "
+                    "from [disturbances] noise_q",
+                    key="simulation.navigation",
+                )
         columns = len(log_columns(robot, [s.task for s in specs]))
         _check_long(
             steps,
@@ -958,6 +983,7 @@ def mission_from_dict(
                 if m.control.current_observer is None
                 else m.control.current_observer.time_constant_s
             ),
+            dynamics_options=options,
         )
     except ConfigError as exc:
         if exc.path is None and path is not None:

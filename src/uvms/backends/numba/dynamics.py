@@ -427,49 +427,44 @@ def arm_moment_kernel(x, fp, ip, o_lw, o_lc):  # type: ignore[no-untyped-def]
     return h0, h1, h2
 
 
-@jit
-def derivative_kernel(x, u, cw, ce, wext, fp, ip, work, xdot):  # type: ignore[no-untyped-def]
-    """The closed loop's ``x_dot`` (:meth:`uvms.dynamics.DynamicsModel.derivative`).
-
-    ``cw`` (3,): the world current; ``ce`` (3,): the controller's estimate of it (zeros when
-    it has none: the damping feed-forward is then at ``v`` exactly).
-
-    Writes ``xdot``; the thrusts, applied and commanded wrenches go to ``work`` (offsets of
-    :func:`_work_offsets`); returns the allocation scale. The 6-vectors are scalars (tuples):
-    no array traffic but the thrusts.
-    """
-    nj, nt, nl = ip[IP_NJ], ip[IP_NT], ip[IP_NL]
-    offs = fp_offsets(nj, nt, nl)
-    o_t, o_tp, o_fmax, o_frev = offs[0], offs[1], offs[2], offs[3]
-    o_tc, o_rate, o_acc = offs[10], offs[11], offs[12]
-    wo = _work_offsets(nj, nt, nl)
-    w_thr, w_tau, w_tauc = wo[5], wo[6], wo[7]
-    jo = 13
-    ro = 13 + nj
-    zo = 13 + 2 * nj
-    # Attitude: R of the normalised quaternion.
+@jit(inline="always")
+def attitude(x):  # type: ignore[no-untyped-def]
+    """``R`` (9 scalars, row-major) of the normalised quaternion ``x[3:7]``."""
     qw, qx, qy, qz = x[3], x[4], x[5], x[6]
     norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
     w, a, b, c = qw / norm, qx / norm, qy / norm, qz / norm
     r00, r01, r02 = 1.0 - 2.0 * (b * b + c * c), 2.0 * (a * b - w * c), 2.0 * (a * c + w * b)
     r10, r11, r12 = 2.0 * (a * b + w * c), 1.0 - 2.0 * (a * a + c * c), 2.0 * (b * c - w * a)
     r20, r21, r22 = 2.0 * (a * c - w * b), 2.0 * (b * c + w * a), 1.0 - 2.0 * (a * a + b * b)
+    return r00, r01, r02, r10, r11, r12, r20, r21, r22
+
+
+@jit(inline="always")
+def arm_restoring(x, fp, ip, o_lw, o_lc, o_wsum, k0, k1, k2):  # type: ignore[no-untyped-def]
+    """The arm's term of ``g(eta, theta)`` (6 scalars; zeros without parts) of the parts at
+    ``fp[o_lw]``, ``fp[o_lc]`` with total net weight ``fp[o_wsum]`` (the plant's or the
+    controller's), ``k`` the world's down axis in the body frame."""
+    if ip[IP_NL] == 0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    h0, h1, h2 = arm_moment_kernel(x, fp, ip, o_lw, o_lc)
+    wsum = fp[o_wsum]
+    return (
+        -wsum * k0, -wsum * k1, -wsum * k2,
+        -(h1 * k2 - h2 * k1), -(h2 * k0 - h0 * k2), -(h0 * k1 - h1 * k0),
+    )  # fmt: skip
+
+
+@jit(inline="always")
+def controller_wrench(x, u, ce, fp, ip, R, gh):  # type: ignore[no-untyped-def]
+    """The velocity controller's ``tau_c`` (6 scalars;
+    :func:`uvms.dynamics.velocity_controller.controller_wrench`) at the state ``x`` it measures
+    (its ``nu`` and integrator), ``R`` its attitude (9 scalars), ``gh`` its model's arm
+    restoring term (6 scalars), ``ce`` the current estimate."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
     k0, k1, k2 = r20, r21, r22
+    gh0, gh1, gh2, gh3, gh4, gh5 = gh
+    zo = 13 + 2 * ip[IP_NJ]
     n0, n1, n2, n3, n4, n5 = x[NU], x[NU + 1], x[NU + 2], x[NU + 3], x[NU + 4], x[NU + 5]
-    # Arm restoring term, the plant's (ga) and the controller's model of it (gh).
-    ga0 = ga1 = ga2 = ga3 = ga4 = ga5 = 0.0
-    if nl > 0:
-        h0, h1, h2 = arm_moment_kernel(x, fp, ip, offs[4], offs[5])
-        wsum = fp[O_WARM]
-        ga0, ga1, ga2 = -wsum * k0, -wsum * k1, -wsum * k2
-        ga3, ga4, ga5 = -(h1 * k2 - h2 * k1), -(h2 * k0 - h0 * k2), -(h0 * k1 - h1 * k0)
-    gh0, gh1, gh2, gh3, gh4, gh5 = ga0, ga1, ga2, ga3, ga4, ga5
-    if nl > 0 and ip[IP_ARM_HAT] == 1:
-        h0, h1, h2 = arm_moment_kernel(x, fp, ip, offs[13], offs[14])
-        wsum = fp[O_WARM_HAT]
-        gh0, gh1, gh2 = -wsum * k0, -wsum * k1, -wsum * k2
-        gh3, gh4, gh5 = -(h1 * k2 - h2 * k1), -(h2 * k0 - h0 * k2), -(h0 * k1 - h1 * k0)
-    # Velocity controller.
     e0, e1, e2, e3, e4, e5 = u[0] - n0, u[1] - n1, u[2] - n2, u[3] - n3, u[4] - n4, u[5] - n5
     if ip[IP_FF_MEASURED] == 1:
         f0, f1, f2, f3, f4, f5 = n0, n1, n2, n3, n4, n5
@@ -500,22 +495,72 @@ def derivative_kernel(x, u, cw, ce, wext, fp, ip, work, xdot):  # type: ignore[n
         g0, g1, g2, g3, g4, g5 = _restoring(k0, k1, k2, fp[O_WBH], fp[O_WBH + 1], fp, O_RGH, O_RBH)
         t0, t1, t2 = t0 + (g0 + gh0), t1 + (g1 + gh1), t2 + (g2 + gh2)
         t3, t4, t5 = t3 + (g3 + gh3), t4 + (g4 + gh4), t5 + (g5 + gh5)
-    work[w_tauc], work[w_tauc + 1], work[w_tauc + 2] = t0, t1, t2
-    work[w_tauc + 3], work[w_tauc + 4], work[w_tauc + 5] = t3, t4, t5
-    # Allocation with saturation, then the applied wrench T f.
+    return t0, t1, t2, t3, t4, t5
+
+
+@jit(inline="always")
+def allocate(t, fp, ip, thrust):  # type: ignore[no-untyped-def]
+    """``thrust`` (nt,) <- ``s T^+ tau`` (:func:`uvms.dynamics.thrusters.allocate`) of the
+    wrench ``t`` (6 scalars); returns the scale ``s``."""
+    t0, t1, t2, t3, t4, t5 = t
+    nj, nt, nl = ip[IP_NJ], ip[IP_NT], ip[IP_NL]
+    offs = fp_offsets(nj, nt, nl)
+    o_tp, o_fmax, o_frev = offs[1], offs[2], offs[3]
     scale = 1.0
     for j in range(nt):
         o = o_tp + 6 * j
         f = (((((fp[o] * t0 + fp[o + 1] * t1) + fp[o + 2] * t2) + fp[o + 3] * t3)
               + fp[o + 4] * t4) + fp[o + 5] * t5)  # fmt: skip
-        work[w_thr + j] = f
+        thrust[j] = f
         limit = fp[o_fmax + j] if f > 0.0 else fp[o_frev + j]
         if abs(f) > limit:
             scale = min(scale, limit / abs(f))
+    for j in range(nt):
+        thrust[j] = thrust[j] * scale
+    return scale
+
+
+@jit
+def derivative_kernel(x, u, cw, ce, wext, fp, ip, work, xdot):  # type: ignore[no-untyped-def]
+    """The closed loop's ``x_dot`` (:meth:`uvms.dynamics.DynamicsModel.derivative`).
+
+    ``cw`` (3,): the world current; ``ce`` (3,): the controller's estimate of it (zeros when
+    it has none: the damping feed-forward is then at ``v`` exactly).
+
+    Writes ``xdot``; the thrusts, applied and commanded wrenches go to ``work`` (offsets of
+    :func:`_work_offsets`); returns the allocation scale. The 6-vectors are scalars (tuples):
+    no array traffic but the thrusts.
+    """
+    nj, nt, nl = ip[IP_NJ], ip[IP_NT], ip[IP_NL]
+    offs = fp_offsets(nj, nt, nl)
+    o_t = offs[0]
+    o_tc, o_rate, o_acc = offs[10], offs[11], offs[12]
+    wo = _work_offsets(nj, nt, nl)
+    w_thr, w_tau, w_tauc = wo[5], wo[6], wo[7]
+    jo = 13
+    ro = 13 + nj
+    zo = 13 + 2 * nj
+    R = attitude(x)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    k0, k1, k2 = r20, r21, r22
+    qw, qx, qy, qz = x[3], x[4], x[5], x[6]
+    n0, n1, n2, n3, n4, n5 = x[NU], x[NU + 1], x[NU + 2], x[NU + 3], x[NU + 4], x[NU + 5]
+    # Arm restoring term, the plant's (ga) and the controller's model of it (gh).
+    ga = arm_restoring(x, fp, ip, offs[4], offs[5], O_WARM, k0, k1, k2)
+    ga0, ga1, ga2, ga3, ga4, ga5 = ga
+    gh = ga
+    if ip[IP_ARM_HAT] == 1:
+        gh = arm_restoring(x, fp, ip, offs[13], offs[14], O_WARM_HAT, k0, k1, k2)
+    # Velocity controller.
+    t = controller_wrench(x, u, ce, fp, ip, R, gh)
+    for i in range(6):
+        work[w_tauc + i] = t[i]
+    # Allocation with saturation, then the applied wrench T f.
+    thrust = work[w_thr : w_thr + nt]
+    scale = allocate(t, fp, ip, thrust)
     a0 = a1 = a2 = a3 = a4 = a5 = 0.0
     for j in range(nt):
-        f = work[w_thr + j] * scale
-        work[w_thr + j] = f
+        f = thrust[j]
         a0 += fp[o_t + j] * f
         a1 += fp[o_t + nt + j] * f
         a2 += fp[o_t + 2 * nt + j] * f
@@ -571,15 +616,23 @@ def derivative_kernel(x, u, cw, ce, wext, fp, ip, work, xdot):  # type: ignore[n
         acc = fp[o_acc + i]
         xdot[ro + i] = min(max((target - rate) / fp[o_tc + i], -acc), acc)
     # Integrator with conditional integration.
+    integrator_rate(x, u, scale, fp, zo, xdot, zo)
+    return scale
+
+
+@jit(inline="always")
+def integrator_rate(x, u, scale, fp, zo, zdot, do):  # type: ignore[no-untyped-def]
+    """``zdot[do : do + 6]`` <- the integrator's rate with conditional integration
+    (:func:`uvms.dynamics.velocity_controller.integrator_rate`), ``x``'s ``nu`` measured and
+    its integrator at ``x[zo]``."""
     saturated = scale < 1.0
     for i in range(6):
         e = u[i] - x[NU + i]
         z = x[zo + i]
         if saturated or (abs(z) >= fp[O_ZLIM + i] and e * z > 0.0):
-            xdot[zo + i] = 0.0
+            zdot[do + i] = 0.0
         else:
-            xdot[zo + i] = e
-    return scale
+            zdot[do + i] = e
 
 
 @jit

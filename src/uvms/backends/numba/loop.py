@@ -60,7 +60,7 @@ from uvms.backends.numba.missionpack import (
     pack_mission_problem,
 )
 from uvms.backends.numba.pack import STACK_ONLY, unsupported_method
-from uvms.backends.numba.plant_phase import plant_advance, plant_q, plant_row
+from uvms.backends.numba.plant_phase import plant_advance, plant_measure, plant_q, plant_row
 from uvms.backends.numba.priority import METHOD_CODES
 from uvms.backends.numba.profiles import profile_timing
 from uvms.backends.numba.step import solve
@@ -97,8 +97,7 @@ def mission_pre(md, st, ps, sc, fp, ip, w, noise, i, noisy):  # type: ignore[no-
     for r in range(3):
         sc.obj[r] = md.obj0[r] + md.objv[r] * t if md.moving != 0 else md.obj0[r]
     if noisy:
-        for j in range(sc.q.shape[0]):
-            sc.qn[j] = sc.q[j] + noise[i, j]
+        plant_measure(md, ps, sc.q, noise[i], sc.qn)
     ok, singular = control_pre(md, st, sc, fp, ip, w, t, ps.joints, noisy)
     if not ok:
         st.stop[0] = STOP_BAD_CODE
@@ -178,9 +177,9 @@ class _MissionRun:
         self.records = pack_mission(mission, self.packed, self.layout)
         self._w = np.zeros(self.packed.work_size)
         self._iw = np.zeros(self.packed.iwork_size, dtype=np.int64)
-        self._dyn = pack_dynamic(mission, self.layout)
+        self._dyn = pack_dynamic(mission, self.layout, self.records.ps)
         dist = mission.disturbances
-        self._noisy = dist is not None and dist.has_noise
+        self._noisy = (dist is not None and dist.has_noise) or bool(self.records.md.navigate)
         self._rng = np.random.default_rng(dist.seed) if dist is not None else None
         self._sigma_q = dist.noise_sigma(robot.n_joints) if dist is not None else None
         self._quiet = np.zeros((0, robot.dof))
@@ -421,6 +420,12 @@ class _OpaqueTasks:
         kinds = packed.ip[packed.ip[IS + I_GRP_KIND] :]
         first = packed.ip[packed.ip[IS + I_TASK_GRP] :]
         indices = [i for i in range(packed.n_tasks) if kinds[first[i]] == G_OPAQUE]
+        opts = mission.dynamics_options
+        if indices and opts is not None and opts.estimate:
+            raise UnsupportedError(
+                f"task {mission.tasks[indices[0]].task.name!r}: navigation = 'estimate' needs a "
+                "compiled description of every task (uvms.tasks.compiled)"
+            )
         for i in indices:
             task = mission.tasks[i].task
             if task.ki != 0.0:

@@ -30,6 +30,8 @@ __all__ = [
     "MultibodyArrays",
     "NumbaMultibody",
     "Workspace",
+    "cholesky_solve",
+    "composite_inertias_kernel",
     "forward_dynamics_kernel",
     "inverse_dynamics_kernel",
     "joint_transforms_kernel",
@@ -160,7 +162,7 @@ def _axis_rotation(ax0, ax1, ax2, angle):  # type: ignore[no-untyped-def]
     )  # fmt: skip
 
 
-@jit
+@jit(inline="always")
 def joint_transforms_kernel(mb, joints, w):  # type: ignore[no-untyped-def]
     """``w.R, w.p, w.S, w.X`` of every joint (:func:`uvms.dynamics.multibody.joint_transforms`);
     ``X`` is the 6x6 motion transform parent -> child ``[[R^T, -R^T S(p)], [0, R^T]]``."""
@@ -240,7 +242,7 @@ def _force_cross_add(v, h, f, sign):  # type: ignore[no-untyped-def]
     f[5] += sign * (d2 + e2)
 
 
-@jit
+@jit(inline="always")
 def _body_wrench(mb, w, i, current, gravity, buoyancy, hydro):  # type: ignore[no-untyped-def]
     """``w.f[i]`` <- body i's wrench (:func:`uvms.dynamics.multibody.inverse_dynamics`)."""
     v, a, f = w.v[i], w.a[i], w.f[i]
@@ -307,7 +309,7 @@ def _body_wrench(mb, w, i, current, gravity, buoyancy, hydro):  # type: ignore[n
         f[5] += m2
 
 
-@jit
+@jit(inline="always")
 def _attitudes(w, R_world_body, n):  # type: ignore[no-untyped-def]
     for r in range(3):
         for c in range(3):
@@ -322,7 +324,7 @@ def _attitudes(w, R_world_body, n):  # type: ignore[no-untyped-def]
                 )
 
 
-@jit
+@jit(inline="always")
 def inverse_dynamics_kernel(  # type: ignore[no-untyped-def]
     mb, w, R_world_body, zeta, zeta_dot, current, gravity, buoyancy, hydro, out
 ):
@@ -374,10 +376,11 @@ def inverse_dynamics_kernel(  # type: ignore[no-untyped-def]
         out[r] = w.f[0, r]
 
 
-@jit
-def mass_matrix_kernel(mb, w, added_mass, M):  # type: ignore[no-untyped-def]
-    """``M`` (6+n, 6+n) <- the mass matrix by the composite-rigid-body algorithm
-    (:func:`uvms.dynamics.multibody.mass_matrix`; ``added_mass``: 0 or 1; transforms first)."""
+@jit(inline="always")
+def composite_inertias_kernel(mb, w, added_mass):  # type: ignore[no-untyped-def]
+    """``w.Ic[i]`` <- the composite inertia of body i and everything outboard, about its
+    origin in its axes (``Ic_p += X_i^T Ic_i X_i``; ``added_mass``: 0 or 1; transforms
+    first). ``Ic_0`` is the vehicle's block of the mass matrix."""
     n = mb.axes.shape[0]
     for i in range(n + 1):
         for r in range(6):
@@ -398,6 +401,14 @@ def mass_matrix_kernel(mb, w, added_mass, M):  # type: ignore[no-untyped-def]
                 for k in range(6):
                     s += X[k, r] * tmp[k, c]
                 w.Ic[i - 1, r, c] += s
+
+
+@jit
+def mass_matrix_kernel(mb, w, added_mass, M):  # type: ignore[no-untyped-def]
+    """``M`` (6+n, 6+n) <- the mass matrix by the composite-rigid-body algorithm
+    (:func:`uvms.dynamics.multibody.mass_matrix`; ``added_mass``: 0 or 1; transforms first)."""
+    n = mb.axes.shape[0]
+    composite_inertias_kernel(mb, w, added_mass)
     for r in range(6):
         for c in range(6):
             M[r, c] = w.Ic[0, r, c]
@@ -430,7 +441,7 @@ def mass_matrix_kernel(mb, w, added_mass, M):  # type: ignore[no-untyped-def]
 
 
 @jit
-def _cholesky_solve(A, L, b, x, d):  # type: ignore[no-untyped-def]
+def cholesky_solve(A, L, b, x, d):  # type: ignore[no-untyped-def]
     """``x`` <- ``A^-1 b`` for the leading (d, d) block of a positive definite ``A``."""
     for j in range(d):
         s = A[j, j]
@@ -468,7 +479,7 @@ def forward_dynamics_kernel(  # type: ignore[no-untyped-def]
     mass_matrix_kernel(mb, w, hydro, w.M)
     for r in range(d):
         w.r[r] = tau[r] - w.h[r]
-    _cholesky_solve(w.M, w.L, w.r, out, d)
+    cholesky_solve(w.M, w.L, w.r, out, d)
 
 
 @jit
@@ -503,7 +514,7 @@ def servo_accelerations_kernel(M, bias, tau_vehicle, demand, limit, w, zeta_dot,
             w.r[a] = rhs
             for b in range(m):
                 A[a, b] = M[ra, idx[b]]
-        _cholesky_solve(A, w.L, w.r, w.y, m)
+        cholesky_solve(A, w.L, w.r, w.y, m)
         for a in range(m):
             zeta_dot[idx[a]] = w.y[a]
         over = False

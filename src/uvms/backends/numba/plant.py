@@ -58,7 +58,7 @@ class Plant:
         records = pack_mission(self.mission, self._packed, self._layout)
         self._md, self._ps = records.md, records.ps
         self._obs = records.st.obs
-        self._dyn = pack_dynamic(self.mission, self._layout)
+        self._dyn = pack_dynamic(self.mission, self._layout, self._ps)
         dist = self.mission.disturbances
         self._rng = np.random.default_rng(dist.seed) if dist is not None else None
         self._sigma_q = (
@@ -97,7 +97,11 @@ class Plant:
     def measure(self) -> FloatArray:
         """(6+n,) the configuration as the mission's sensors measure it: :attr:`q` plus the
         ``[disturbances] noise_q`` Gaussian noise (from the mission's seed, drawn in a run's
-        order); :attr:`q` itself without noise."""
+        order); :attr:`q` itself without noise; under the realistic model with navigation by
+        estimate, the navigation's estimate ``[p_hat, euler(R_hat), joints]`` of the
+        plant's sensors (:mod:`.dynloop`)."""
+        if self._md.navigate:
+            return self._ps.qm.copy()
         q = self.q
         if self._rng is not None and self._sigma_q is not None:
             q = q + self._rng.standard_normal(self._dof) * self._sigma_q

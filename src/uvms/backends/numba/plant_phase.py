@@ -11,6 +11,8 @@ current observer (when the mission has one) is the low-level controller's
 
 - :func:`plant_q`: the configuration ``q`` (Euler angles read out of ``R``) and whether it
   has diverged;
+- :func:`plant_measure`: the configuration the controller measures (noise, or the realistic
+  model's navigation estimate);
 - :func:`plant_row`: the plant's columns of a log row (the current and its estimate, the
   dynamic model's actual zeta, thrusts and tracking error), after the dynamic observer's step;
 - :func:`plant_advance`: one control step under zeta.
@@ -28,7 +30,7 @@ from uvms.backends.numba.rotations import euler_from_rotation
 from uvms.backends.numba.views import fview
 from uvms.simulation.loop import DIVERGENCE_BOUND
 
-__all__ = ["plant_advance", "plant_q", "plant_row", "plant_step"]
+__all__ = ["plant_advance", "plant_measure", "plant_q", "plant_row", "plant_step"]
 
 
 @jit
@@ -48,6 +50,19 @@ def plant_q(ps, q):  # type: ignore[no-untyped-def]
 
 
 @jit
+def plant_measure(md, ps, q, noise, qn):  # type: ignore[no-untyped-def]
+    """``qn`` <- the configuration the controller measures: the navigation's estimate
+    ``ps.qm`` (``md.navigate``: the realistic model's sensors and filter, :mod:`.dynloop`) or
+    the true ``q`` plus the step's ``noise`` row (``[disturbances] noise_q``)."""
+    if md.navigate != 0:
+        for j in range(q.shape[0]):
+            qn[j] = ps.qm[j]
+    else:
+        for j in range(q.shape[0]):
+            qn[j] = q[j] + noise[j]
+
+
+@jit
 def plant_row(md, ps, obs, zeta, row, t, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w):  # type: ignore[no-untyped-def]
     """The plant's columns of the log ``row`` at ``t`` (s) under ``zeta``: the true current and
     the estimate ``obs[:3]`` (with an observer), and under the dynamic model the actual zeta,
@@ -55,7 +70,7 @@ def plant_row(md, ps, obs, zeta, row, t, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w):  # 
     and the last step's thrust)."""
     dynamic = md.dynamic != 0
     if dynamic and md.obs_gain > 0.0:
-        dynamic_observe(obs, ps.R, md.obs_gain, md.dt, dyn_f, dyn_p, dyn_s)
+        dynamic_observe(obs, ps.R, md.obs_gain, md.dt, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w)
     if md.col_current >= 0:
         sw = math.sin(2.0 * math.pi * t / md.period) if md.drift == DRIFT_VARYING else 0.0
         for r in range(3):
@@ -63,12 +78,12 @@ def plant_row(md, ps, obs, zeta, row, t, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w):  # 
             row[md.col_current + r] = c
             row[md.col_current + 3 + r] = obs[r]
     if dynamic:
-        _current(md, t, dyn_p, dyn_s, ps.joints.shape[0])
+        _current(md, t, dyn_p, dyn_i, dyn_s)
         dynamic_row(row, zeta, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w)
 
 
 @jit
-def _current(md, t, dyn_p, dyn_s, nj):  # type: ignore[no-untyped-def]
+def _current(md, t, dyn_p, dyn_i, dyn_s):  # type: ignore[no-untyped-def]
     current_at(
         md.drift != DRIFT_NONE,
         md.drift == DRIFT_VARYING,
@@ -77,7 +92,7 @@ def _current(md, t, dyn_p, dyn_s, nj):  # type: ignore[no-untyped-def]
         md.period,
         t,
         dyn_s,
-        nj,
+        dyn_i,
         dyn_p[1],
     )
 
@@ -90,7 +105,9 @@ def plant_advance(md, ps, zeta, t, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w):  # type: 
         ps.zeta[j] = zeta[j]
     ps.k[0] += 1
     if md.dynamic != 0:
-        dynamic_advance(ps.p, ps.R, ps.joints, zeta, md.dt, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w)
+        dynamic_advance(
+            ps.p, ps.R, ps.joints, ps.qm, zeta, t, md.dt, dyn_f, dyn_p, dyn_i, dyn_s, dyn_w
+        )
         return
     se3_step(ps.p, ps.R, zeta, md.dt, ps.p2, ps.R2)
     for r in range(3):
