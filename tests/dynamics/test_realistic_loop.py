@@ -69,7 +69,7 @@ def test_by_estimate_both_controllers_get_the_sensors_filter_and_the_plant_follo
         np.testing.assert_allclose(row[lay.q][:3], x[:3], rtol=0, atol=1e-9)
         np.testing.assert_allclose(plant.measure(), q_hat, rtol=0, atol=1e-9)
         worst_nav = max(worst_nav, float(np.abs(q_hat[:3] - x[:3]).max()))
-        command = stepper.command(plant.t, plant.measure())
+        command = stepper.command(plant.t, plant.measure(), joint_rates=plant.joint_rates)
         np.testing.assert_allclose(command.zeta, row[lay.zeta], rtol=0, atol=1e-12)
         plant.advance(command.zeta)
         x, _ = model.advance(x, row[lay.zeta], current, mission.dt, mission.n_inner,

@@ -264,6 +264,10 @@ class _ControlSchema(StrictModel):
     weights: list[Weight] | None = Field(default=None, description="diagonal of W, one per DOF")
     # An estimate of the ocean current, fed forward on the vehicle's velocity; none by default.
     current_observer: _CurrentObserverSchema | None = None
+    # "hqp" only (ignored by the other methods): inequality rows ramped by their activation,
+    # and the per-level regularization lambda (uvms.control.Controller; 0 = the exact hierarchy).
+    hqp_ramp: bool = False
+    hqp_regularization: Annotated[Num, Field(ge=0.0, le=10.0)] = 0.0
 
     @model_validator(mode="before")
     @classmethod
@@ -442,6 +446,8 @@ class Mission:
             (:mod:`uvms.simulation.observer`), or ``None`` (no estimate, no feed-forward).
         dynamics_options: The dynamic model's choice, ideal or realistic, and its navigation
             (:class:`uvms.dynamics.options.DynamicsOptions`; ``None``: ideal); dynamic only.
+        hqp_ramp, hqp_regularization: ``"hqp"``'s options (:class:`uvms.Controller`); the
+            other methods ignore them.
     """
 
     name: str
@@ -469,6 +475,8 @@ class Mission:
     integration_step: float | None = None
     observer_time_constant: float | None = None
     dynamics_options: DynamicsOptions | None = None
+    hqp_ramp: bool = False
+    hqp_regularization: float = 0.0
 
     def __post_init__(self) -> None:
         tau = self.observer_time_constant
@@ -984,6 +992,8 @@ def mission_from_dict(
                 else m.control.current_observer.time_constant_s
             ),
             dynamics_options=options,
+            hqp_ramp=m.control.hqp_ramp,
+            hqp_regularization=float(m.control.hqp_regularization),
         )
     except ConfigError as exc:
         if exc.path is None and path is not None:

@@ -10,7 +10,7 @@ One control step of a mission (:mod:`uvms.simulation.loop` lists it) is, here:
   the target of the tasks that follow it), its activation ``alpha`` (the transition's raised
   cosine, the release), the current observer's update, the integral terms ``ki I`` and the
   velocity box of the step (the velocity limits, and the joint rates that keep the joints in
-  their ranges);
+  their ranges, servo lag included: :mod:`.joint_box`, reading the joint rates ``sc.jrate``);
 - the solve: the compiled :func:`.step.solve`, or the NumPy reference controller (the
   ``"numpy"`` backend: :class:`.loop.ReferenceSolveRunner`), which writes the same outputs;
 - :func:`control_post`, after it: the velocity limits (priority-keeping per level, or uvms
@@ -28,6 +28,8 @@ from __future__ import annotations
 import math
 
 from uvms.backends.numba._jit import jit
+from uvms.backends.numba.integral import advance_integrals
+from uvms.backends.numba.joint_box import joint_rate_bounds
 from uvms.backends.numba.layout import (
     F_LOWER,
     F_TARGET,
@@ -169,9 +171,9 @@ def control_pre(md, st, sc, fp, ip, w, t, joints, noisy):  # type: ignore[no-unt
 
     Reads the true configuration ``sc.q``, the measured one ``sc.qn`` (when ``noisy``) and the
     object ``sc.obj``; ``joints`` (n,) are the joint angles the joint-range box keeps (the
-    plant's, rad). Returns ``(ok, singular)``: False in ``ok`` is a kernel id the dispatch
-    does not know (a packing bug); ``singular`` whether ``T(Theta)`` is singular at the
-    measured configuration.
+    plant's, rad), ``sc.jrate`` their rates (:mod:`.joint_box`). Returns ``(ok, singular)``:
+    False in ``ok`` is a kernel id the dispatch does not know (a packing bug); ``singular``
+    whether ``T(Theta)`` is singular at the measured configuration.
     """
     mt = ip[H_MT]
     singular, ok = evaluate(sc.q, sc.obj, fp, ip, w)
@@ -263,8 +265,7 @@ def refer(md, st, sc, fp, ip, w, t, qm, joints):  # type: ignore[no-untyped-def]
         sc.box_hi[j] = md.vlim[j]
     if md.enforce != 0:
         for j in range(n):
-            lo = min((md.jlim[j, 0] - joints[j]) / md.dt, 0.0)
-            hi = max((md.jlim[j, 1] - joints[j]) / md.dt, 0.0)
+            lo, hi = joint_rate_bounds(md, joints, sc.jrate, j)
             sc.box_lo[6 + j] = max(sc.box_lo[6 + j], lo)
             sc.box_hi[6 + j] = min(sc.box_hi[6 + j], hi)
 
@@ -304,32 +305,9 @@ def _saturate(md, sc, ip, w, iw, joints):  # type: ignore[no-untyped-def]
             sc.tscale[i] = scale
         if md.enforce != 0:
             for j in range(n):
-                lo = min((md.jlim[j, 0] - joints[j]) / md.dt, 0.0)
-                hi = max((md.jlim[j, 1] - joints[j]) / md.dt, 0.0)
+                lo, hi = joint_rate_bounds(md, joints, sc.jrate, j)
                 sc.zeta[6 + j] = min(max(sc.zeta[6 + j], lo), hi)
     sc.scale[0] = scale
-
-
-@jit
-def _advance_integrals(md, st, sc, fp, ip, w):  # type: ignore[no-untyped-def]
-    """One step of the error integrals after the solve (:mod:`uvms.simulation.observer`):
-    ``I <- clip(I + e dt, -L, L)``, frozen on the rows of a task at activation 0 or whose
-    contribution was saturated this step (``tscale[i] < 1``); ``e`` the error the controller
-    used."""
-    nt = ip[H_NT]
-    mt = ip[H_MT]
-    sigma = fview(w, ip[WS + W_SIGMA], mt)
-    Rg = fview2(w, ip[WS + W_RG], 3, 3)
-    o_trow = ip[IS + I_TASK_ROW]
-    ineq = iview(ip, ip[IS + I_TASK_INEQ], nt)
-    for i in range(nt):
-        a, b = ip[o_trow + i], ip[o_trow + i + 1]
-        if ineq[i] != 0 or b == a or md.ki[a] == 0.0 or sc.act[a] == 0.0 or sc.tscale[i] < 1.0:
-            continue
-        task_error(i, sc.sd, sigma, Rg, ip, sc.geo, sc.ei, 0)
-        for r in range(a, b):
-            x = st.integ[r] + sc.ei[r] * md.dt
-            st.integ[r] = min(max(x, -md.ilim[r]), md.ilim[r])
 
 
 @jit
@@ -345,10 +323,10 @@ def control_post(md, st, sc, fp, ip, w, iw, t, joints, row, noisy):  # type: ign
     _saturate(md, sc, ip, w, iw, joints)
     if md.stuck >= 0 and t >= md.stuck_from - 1e-12:
         sc.zeta[6 + md.stuck] = 0.0
+    if md.integral != 0:
+        advance_integrals(md, st, sc, fp, ip, w)
     if md.obs_gain > 0.0 and md.dynamic == 0:
         feed_forward(st.obs, sc.zeta, fview2(w, ip[WS + W_R], 3, 3), md.vlim)
-    if md.integral != 0:
-        _advance_integrals(md, st, sc, fp, ip, w)
     if noisy:
         log_g = sc.g_true
         log_control(md, st, sc, fp, ip, w, row, t, sc.sig_true, sc.g_true, sc.Rg_true)

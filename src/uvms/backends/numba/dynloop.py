@@ -64,6 +64,7 @@ __all__ = [
     "DynamicWork",
     "current_at",
     "dynamic_advance",
+    "dynamic_joint_rates",
     "dynamic_observe",
     "dynamic_row",
     "pack_dynamic",
@@ -231,6 +232,16 @@ def measured_configuration(nst, joints, qm):  # type: ignore[no-untyped-def]
     euler_from_rotation(nst.R, qm[3:6])
     for j in range(joints.shape[0]):
         qm[6 + j] = joints[j]
+
+
+@jit
+def dynamic_joint_rates(rates, dyn_p, dyn_i, dyn_s):  # type: ignore[no-untyped-def]
+    """``rates`` (n,) <- the joint rates of the dynamic state, rad/s (what the joint-range box
+    reads: :mod:`.joint_box`; the realistic state begins with the ideal one's layout)."""
+    nj = dyn_p[0]
+    x0 = _state_offsets(dyn_i[D_NX], dyn_p[1])[0]
+    for j in range(nj):
+        rates[j] = dyn_s[x0 + 13 + nj + j]
 
 
 @jit

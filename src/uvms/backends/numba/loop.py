@@ -98,6 +98,8 @@ def mission_pre(md, st, ps, sc, fp, ip, w, noise, i, noisy):  # type: ignore[no-
         sc.obj[r] = md.obj0[r] + md.objv[r] * t if md.moving != 0 else md.obj0[r]
     if noisy:
         plant_measure(md, ps, sc.q, noise[i], sc.qn)
+    for j in range(ps.rates.shape[0]):
+        sc.jrate[j] = ps.rates[j]
     ok, singular = control_pre(md, st, sc, fp, ip, w, t, ps.joints, noisy)
     if not ok:
         st.stop[0] = STOP_BAD_CODE
@@ -291,6 +293,8 @@ class NumpySolve:
             mission.damping,
             mission.weights,
             backend="numpy",
+            hqp_ramp=mission.hqp_ramp,
+            hqp_regularization=mission.hqp_regularization,
         )
         self._robot = mission.robot
         dof, nt, ip = packed.dof, packed.n_tasks, packed.ip
