@@ -1,17 +1,25 @@
-"""Wall time of the bluerov-grasp mission (25 s, 2,500 control steps) under the dynamic model
-at 1 kHz inner steps (25,000 RK4 steps) on the compiled backend, against the kinematic run.
+"""Wall time of the bluerov-grasp mission (25 s, 2,500 control steps) under the ideal and the
+realistic dynamic models at 1 kHz inner steps (25,000 RK4 steps) on the compiled backend,
+against the kinematic run in the same run.
 
 A measurement, not a test: medians of the loop's wall time (``summary["wall_time_s"]``, the
-runner's own clock: no loading, no summary) over repeated runs, after one warm-up run. A third
-row times the dynamics alone in the same conditions (``NumbaDynamics.advance_into``, 2,500
-control steps of 10 RK4 steps under a constant command), so that a loaded machine's slowdown
-shows in every row alike.
+runner's own clock: no loading, no summary) over repeated runs, after one warm-up run each.
+The cases run interleaved (kinematic, ideal, realistic with the truth, realistic with the
+estimate, then again), so that a load that changes during the run reaches every case alike;
+the ratio of each dynamic case to the kinematic run is taken within each repeat, and its
+median and range (min to max over the repeats) are reported. A last row times the ideal
+dynamics alone (``NumbaDynamics.advance_into``, 2,500 control steps of 10 RK4 steps under a
+constant command).
+
+Targets: issue 13, the ideal dynamic mission in at most 100 ms; issue 25, the realistic one
+(coupled multibody, T200 lag and dead-band, servos, the mismatched controller sampled at
+1 kHz, navigation by estimate) in at most 10x the kinematic mission's time.
 
 Usage::
 
     python benchmarks/bench_dynamic_mission.py [--repeat 11] [--quick]
 
-Results: benchmarks/results/bench_dynamic_mission.json (rendered into docs/benchmarks.md).
+Results: benchmarks/results/bench_dynamic_mission.json (rendered into docs/dynamics.md).
 """
 
 from __future__ import annotations
@@ -26,6 +34,7 @@ import numpy as np
 
 import uvms
 from uvms.backends.numba.dynamics import NumbaDynamics
+from uvms.dynamics.options import with_realism
 from uvms.simulation.dynamic import dynamics_model
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -34,6 +43,8 @@ from common import column, machine, machine_lines, table, write_results
 
 #: Issue 13's target for the 25 s dynamic mission, ms.
 TARGET_MS = 100.0
+#: Issue 25's target: the realistic mission's time over the kinematic one's.
+TARGET_RATIO = 10.0
 
 
 def kernel_ms(repeat: int) -> list[float]:
@@ -59,6 +70,29 @@ def kernel_ms(repeat: int) -> list[float]:
     return out
 
 
+def cases() -> dict[str, uvms.Mission]:
+    """The missions timed: bluerov-grasp under each model."""
+    base = uvms.load_mission("bluerov-grasp")
+    return {
+        "kinematic": base,
+        "ideal dynamic": base.with_model("dynamic"),
+        "realistic, truth": with_realism(base, navigation="truth"),
+        "realistic, estimate": with_realism(base, navigation="estimate"),
+    }
+
+
+def mission_ms(missions: dict[str, uvms.Mission], repeat: int) -> dict[str, list[float]]:
+    """Wall times (ms) of each mission, interleaved over ``repeat`` rounds after a warm-up."""
+    for mission in missions.values():
+        uvms.simulate(mission, backend="numba")  # compile or load the cache
+    walls: dict[str, list[float]] = {name: [] for name in missions}
+    for _ in range(repeat):
+        for name, mission in missions.items():
+            summary = uvms.simulate(mission, backend="numba").summary
+            walls[name].append(1e3 * summary["wall_time_s"])
+    return walls
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=11)
@@ -67,26 +101,39 @@ def main() -> None:
     repeat = 5 if args.quick else args.repeat
     info = machine()
     print("\n".join(machine_lines(info)))
-    base = uvms.load_mission("bluerov-grasp")
+    missions = cases()
+    walls = mission_ms(missions, repeat)
+    walls["ideal dynamics alone"] = kernel_ms(repeat)
+    kin = walls["kinematic"]
     rows = []
-    for model in ("kinematic", "dynamic"):
-        mission = base.with_model(model)
-        uvms.simulate(mission, backend="numba")  # compile or load the cache
-        walls = [
-            1e3 * uvms.simulate(mission, backend="numba").summary["wall_time_s"]
-            for _ in range(repeat)
-        ]
-        inner = mission.steps * mission.n_inner if model == "dynamic" else 0
-        rows.append({"case": model, "inner": f"{inner:,}", "walls": walls})
-    rows.append({"case": "dynamics alone", "inner": "25,000", "walls": kernel_ms(repeat)})
-    for row in rows:
-        walls = row.pop("walls")
-        row.update(median=statistics.median(walls), min=min(walls), max=max(walls))
-        print(f"  {row['case']}: median {row['median']:.1f} ms (min {row['min']:.1f})")
-    dynamic = rows[1]["median"]
+    for name, w in walls.items():
+        mission = missions.get(name)
+        dynamic = mission is not None and mission.model == "dynamic"
+        inner = mission.steps * mission.n_inner if mission is not None and dynamic else 0
+        row: dict[str, object] = {
+            "case": name,
+            "inner": "25,000" if mission is None else f"{inner:,}",
+            "median": statistics.median(w),
+            "min": min(w),
+            "max": max(w),
+            "ratio": "-",
+            "ratio_range": "-",
+        }
+        if dynamic:
+            ratios = [a / b for a, b in zip(w, kin, strict=True)]
+            row["ratio"] = f"{statistics.median(ratios):.1f}"
+            row["ratio_range"] = f"{min(ratios):.1f} - {max(ratios):.1f}"
+        rows.append(row)
+        print(f"  {name}: median {row['median']:.1f} ms (min {row['min']:.1f}), x{row['ratio']}")
+    ideal = statistics.median(walls["ideal dynamic"])
+    ratio = statistics.median(a / b for a, b in zip(walls["realistic, estimate"], kin, strict=True))
     notes = [
-        f"target: the 25 s dynamic mission (25,000 RK4 steps) in at most {TARGET_MS:.0f} ms "
-        f"compiled: {'met' if dynamic <= TARGET_MS else 'NOT met'} ({dynamic:.1f} ms median)"
+        f"target (issue 13): the 25 s ideal dynamic mission (25,000 RK4 steps) in at most "
+        f"{TARGET_MS:.0f} ms compiled: {'met' if ideal <= TARGET_MS else 'NOT met'} "
+        f"({ideal:.1f} ms median)",
+        f"target (issue 25): the realistic mission (navigation by estimate) in at most "
+        f"{TARGET_RATIO:.0f}x the kinematic one: {'met' if ratio <= TARGET_RATIO else 'NOT met'} "
+        f"({ratio:.1f}x, median of the per-repeat ratios)",
     ]
     tables = {
         "mission": table(
@@ -96,6 +143,8 @@ def main() -> None:
                 column("median", "median ms", ".1f"),
                 column("min", "min ms", ".1f"),
                 column("max", "max ms", ".1f"),
+                column("ratio", "x kinematic (median)"),
+                column("ratio_range", "x kinematic (min - max)"),
             ],
             rows,
         )
