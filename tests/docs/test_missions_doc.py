@@ -11,7 +11,14 @@ from uvms.tasks import TASK_TYPES
 DOC = Path(__file__).resolve().parents[2] / "docs" / "missions.md"
 
 #: Keys documented as a whole table (their leaves are named in the table's own row).
-TABLES = ("control.damping", "disturbances", "campaign", "obstacles[]", "seabed")
+TABLES = (
+    "control.damping",
+    "disturbances",
+    "campaign",
+    "obstacles[]",
+    "seabed",
+    "simulation.sensors",
+)
 
 
 def test_every_mission_file_key_is_in_docs_missions_md() -> None:
