@@ -8,11 +8,14 @@ must conserve or balance.
 from __future__ import annotations
 
 from dataclasses import replace
+from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from uvms.backends.numba.multibody import NumbaMultibody
 from uvms.dynamics.multibody import (
     Multibody,
     Terms,
@@ -99,6 +102,7 @@ def alpha5_system(
 
 
 SYSTEMS = ["skew_system", "alpha5_system"]
+BACKENDS = ["numpy", "numba"]
 
 
 # -- Pinocchio ---------------------------------------------------------------------------------
@@ -146,29 +150,53 @@ def _random_state(rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
     return p, R, joints, zeta, zeta_dot
 
 
+def _backend(mb: Multibody, backend: str) -> Any:
+    """The reference functions, or the compiled twin's methods, with one signature."""
+    if backend == "numpy":
+        return SimpleNamespace(
+            mass_matrix=lambda joints, added_mass: mass_matrix(mb, joints, added_mass=added_mass),
+            inverse_dynamics=lambda R, joints, zeta, zeta_dot, terms: inverse_dynamics(
+                mb, R, joints, zeta, zeta_dot, terms=terms
+            ),
+        )
+    twin = NumbaMultibody(mb)
+    return SimpleNamespace(
+        mass_matrix=twin.mass_matrix,
+        inverse_dynamics=lambda R, joints, zeta, zeta_dot, terms: twin.inverse_dynamics(
+            R, joints, zeta, zeta_dot, None, terms
+        ),
+    )
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_mass_matrix_equals_pinocchios_crba_at_random_states(system, request) -> None:
+def test_mass_matrix_equals_pinocchios_crba_at_random_states(system, backend, request) -> None:
     mb = request.getfixturevalue(system)[0]
     model, data = _pinocchio(mb, 9.82)
+    fns = _backend(mb, backend)
     rng = np.random.default_rng(11)
     for _ in range(STATES):
         p, R, joints, _, _ = _random_state(rng, mb.n_joints)
         pin.crba(model, data, _pin_q(mb, p, R, joints))
         expected = np.triu(data.M) + np.triu(data.M, 1).T
-        got = mass_matrix(mb, joints, added_mass=False)
+        got = fns.mass_matrix(joints, False)
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-13 * np.abs(expected).max())
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("system", SYSTEMS)
 @pytest.mark.parametrize("terms", [RIGID, WEIGHT_ONLY], ids=["gravity off", "gravity on"])
-def test_inverse_dynamics_equals_pinocchios_rnea_at_random_states(system, terms, request) -> None:
+def test_inverse_dynamics_equals_pinocchios_rnea_at_random_states(
+    system, terms, backend, request
+) -> None:
     mb, params = request.getfixturevalue(system)[:2]
     model, data = _pinocchio(mb, params.gravity if terms.gravity else 0.0)
+    fns = _backend(mb, backend)
     rng = np.random.default_rng(12)
     for _ in range(STATES):
         p, R, joints, zeta, zeta_dot = _random_state(rng, mb.n_joints)
         expected = pin.rnea(model, data, _pin_q(mb, p, R, joints), zeta, zeta_dot)
-        got = inverse_dynamics(mb, R, joints, zeta, zeta_dot, terms=terms)
+        got = fns.inverse_dynamics(R, joints, zeta, zeta_dot, terms)
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * np.abs(expected).max())
 
 
