@@ -1,8 +1,9 @@
 """The bundled missions with inequality tasks: paper-grasp-limits, seabed-approach and
-bluerov-grasp-limits (src/uvms/data/missions/).
+bluerov-grasp-limits (src/uvms/data/missions/); and the missions beyond a grasp:
+bluerov-station-keeping.
 
-Each loads, runs alike on both backends, reaches the object, and meets or holds the limits its
-comments claim, read from the summary's ``min_margin`` and from the log.
+Each loads, runs alike on both backends, reaches the object (or holds its station), and meets
+or holds the limits its comments claim, read from the summary and from the log.
 """
 
 from __future__ import annotations
@@ -56,10 +57,11 @@ def test_limit_mission_runs_to_the_same_log_on_both_backends(name: str) -> None:
         assert abs(fast.summary["min_margin"][task] - value) <= LOG_TOL, task
 
 
-#: The tasks a method leaves unmet on a mission (``task_met`` false); every other pair meets
-#: every task. Under the strict hierarchy of "hqp", paper-grasp-limits keeps the grasper at the
-#: object inside every limit but cannot also bring pitch to 0 and the arm to its pre-grasp
-#: pose: the pitch limit and the joint limits above them leave no room (the mission file).
+#: The tasks a method leaves unmet on a mission (``tasks.<name>.met`` false); every other
+#: pair meets every task and holds every limit. Under the strict hierarchy of "hqp",
+#: paper-grasp-limits keeps the grasper at the object inside every limit but cannot also bring
+#: pitch to 0 and the arm to its pre-grasp pose: the pitch limit and the joint limits above
+#: them leave no room (the mission file).
 UNMET: dict[tuple[str, str], set[str]] = {
     ("paper-grasp-limits", "hqp"): {"roll_pitch", "joint_configuration"},
 }
@@ -70,8 +72,9 @@ UNMET: dict[tuple[str, str], set[str]] = {
 def test_limit_mission_reaches_the_object_inside_every_limit(name: str, method: str) -> None:
     result = run(name, None if method == "default" else method)
     s = result.summary
-    unmet = {task for task, met in s["task_met"].items() if not met}
+    unmet = {task for task, record in s["tasks"].items() if not record["met"]}
     assert unmet == UNMET.get((name, method), set()), s["failure_reason"]
+    assert all(record["held"] for record in s["limits"].values()), s["failure_reason"]
     assert s["position_settle_time_s"] is not None, s["failure_reason"]
     assert s["final_grasper_error_m"] < 1e-3
     margins = s["min_margin"]
@@ -156,3 +159,74 @@ def test_bluerov_grasp_limits_is_bluerov_grasp_with_joint_limits_and_a_seabed() 
     )
     assert limited.seabed is not None
     assert limited.seabed.altitude(limited.object_position) == pytest.approx(0.3)
+
+
+# -- beyond a grasp ---------------------------------------------------------------------------
+
+
+def test_station_keeping_has_no_object_and_declares_its_success() -> None:
+    mission = load_mission("bluerov-station-keeping")
+    assert mission.has_object is False and mission.model == "dynamic"
+    assert mission.success.declared and mission.success.by_s == 20.0
+    assert mission.disturbances is not None and mission.disturbances.has_current
+
+
+def test_station_keeping_runs_alike_on_both_backends() -> None:
+    from dataclasses import replace
+
+    mission = load_mission("bluerov-station-keeping")  # 4 s of it: the reference is slow
+    short = replace(mission, duration=4.0, success=replace(mission.success, by_s=None))
+    ref = uvms.simulate(short, backend="numpy")
+    fast = uvms.simulate(short, backend="numba")
+    assert ref.summary["backend"] == "numpy" and fast.summary["backend"] == "numba"
+    assert float(np.max(np.abs(ref.log.data - fast.log.data))) <= LOG_TOL
+    for name, record in ref.summary["tasks"].items():
+        other = fast.summary["tasks"][name]
+        assert (record["met"], record["settle_time_s"]) == (other["met"], other["settle_time_s"])
+        np.testing.assert_allclose(record["final_error"], other["final_error"], atol=1e-9)
+
+
+def test_station_keeping_holds_the_station_in_the_current_as_its_summary_says() -> None:
+    result = run("bluerov-station-keeping")
+    s, log = result.summary, result.log
+    assert s["success"] is True, s["failure_reason"]
+    for absent in ("final_grasper_error_m", "position_settle_time_s"):
+        assert absent not in s
+    station = s["tasks"]["station"]
+    assert station["required"] and station["settle_time_s"] <= 20.0
+    t = log["t"]
+    late = t >= 20.0
+    distance = np.abs(log[["x", "y", "z"]][late] - [0.0, 0.0, 2.0])
+    assert np.all(distance <= 0.05)  # within 5 cm on each axis from 20 s on ...
+    assert np.max(np.abs(log[["x", "y", "z"]][0] - [0.0, 0.0, 2.0])) > 2.0  # ... from 3 m off
+    assert s["limits"]["altitude"]["held"] and s["limits"]["altitude"]["min_margin"] >= 0.0
+    actual = log[["actual_u", "actual_v"]]
+    assert np.max(np.abs(actual[late])) > 0.0  # the hull moves through the water: the current
+
+
+def test_the_inspection_pass_tracks_its_path_under_its_limits_as_its_summary_says() -> None:
+    result = run("bluerov-inspection")
+    s, log = result.summary, result.log
+    assert s["success"] is True, s["failure_reason"]
+    assert result.mission.has_object is False
+    probe = s["tasks"]["probe"]
+    assert probe["tracking_after_s"] == 8.0 and max(probe["tracking_max_error"]) < 2e-3  # m
+    traj = result.mission.tasks[3].trajectory
+    assert traj is not None
+    t = log["t"]
+    reference, _ = traj.evaluate(t)
+    late = t >= 8.0
+    grasper = log[["grasper_x", "grasper_y", "grasper_z"]]
+    assert np.max(np.abs(grasper[late] - reference[late])) < 2e-3  # the log agrees
+    seabed = result.mission.seabed
+    assert seabed is not None
+    assert all(seabed.altitude(p) > 0.65 for p in grasper[late])  # the stand-off, 0.7 m
+    vehicle = s["limits"]["vehicle_altitude"]
+    assert vehicle["held"] and vehicle["min_margin"] < 0.1  # met on the way, and held
+    assert all(record["held"] for record in s["limits"].values()) and s["chattering"] == []
+
+
+def test_the_inspection_pass_under_the_augmented_method_tells_its_chattering() -> None:
+    s = run("bluerov-inspection", "augmented").summary
+    assert s["success"] is False and s["failure_reason"].startswith("task not met: probe")
+    assert [(c["task"], c["row"]) for c in s["chattering"]] == [("vehicle_altitude", "h")]
