@@ -440,6 +440,33 @@ NOT_SIMULATION = {
 
 Edit = Callable[[], list[dict[str, Any]]]
 
+#: The realistic model's mismatch keys and a value off the default for each.
+MISMATCH_VARIATIONS: dict[str, Any] = {
+    "exact": True,
+    "vehicle_mass": 1.1,
+    "vehicle_volume": 0.9,
+    "centre_of_buoyancy_offset_m": [0.0, 0.01, -0.01],
+    "added_mass": 0.7,
+    "damping": 1.4,
+    "arm_mass": 0.9,
+    "arm_volume": 1.2,
+    "thrust_deadband_known": True,
+}
+#: The navigation sensors and the size of their measurement.
+SENSOR_SIZES = {"dvl": 3, "gyro": 3, "ahrs": 3, "depth": 1, "usbl": 3}
+
+
+def _sensor_variations(size: int) -> dict[str, Any]:
+    """A value off the default for each key of a sensor's table."""
+    return {
+        "enabled": False,
+        "rate_hz": 50.0,
+        "noise": [0.05] * size,
+        "bias": [0.02] * size,
+        "bias_walk": [0.01] * size,
+        "dropout": 0.5,
+    }
+
 
 TRAJECTORY_CSV = DATA / "heading_trajectory.csv"
 
@@ -823,6 +850,35 @@ VARIATIONS: dict[str, Edit] = {
     ],
     "disturbances.stuck_joint.from_s": lambda: [
         paper(disturbances={"stuck_joint": {"joint": 2, "from_s": 0.2}})
+    ],
+    "simulation.dynamics": lambda: [
+        bluerov_dynamic(0.2, dynamics="ideal"),
+        bluerov_dynamic(0.2, dynamics="realistic", navigation="truth"),
+    ],
+    "simulation.navigation": lambda: [
+        bluerov_dynamic(0.2, dynamics="realistic", navigation="estimate")
+    ],
+    **{
+        f"simulation.model_mismatch.{key}": (
+            lambda key=key, value=value: [
+                bluerov_dynamic(
+                    0.2, dynamics="realistic", navigation="truth", model_mismatch={key: value}
+                )
+            ]
+        )
+        for key, value in MISMATCH_VARIATIONS.items()
+    },
+    **{
+        f"simulation.sensors.{kind}.{key}": (
+            lambda kind=kind, key=key, value=value: [
+                bluerov_dynamic(0.2, dynamics="realistic", sensors={kind: {key: value}})
+            ]
+        )
+        for kind, size in SENSOR_SIZES.items()
+        for key, value in _sensor_variations(size).items()
+    },
+    "simulation.sensors.seed": lambda: [
+        bluerov_dynamic(0.2, dynamics="realistic", sensors={"seed": 7})
     ],
 }
 
