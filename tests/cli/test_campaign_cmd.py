@@ -13,6 +13,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -177,15 +178,37 @@ def test_the_default_folder_of_a_campaign_mission_does_not_double_the_word(
     assert "wrote runs/paper-grasp-campaign/" in out
 
 
-def _failing_mission(folder: Path, pitch: str) -> Path:
-    # A nominal pitch of 0 deg is fine; variants pitched to 90 deg are not valid missions.
-    return _small_mission(folder, f"\n[campaign]\ninitial_rpy_deg = [[0, 0], {pitch}, [0, 0]]\n")
+def _failing_mission(
+    folder: Path, monkeypatch: pytest.MonkeyPatch, pitch_range: str, above_deg: float
+) -> Path:
+    """A campaign whose runs raise when their start is pitched above ``above_deg``.
+
+    The pitch ranges the loader accepts cannot make a run raise any more (a range reaching the
+    T(Theta) singularity is refused before any run, test_campaign.py), so the run itself is
+    made to raise: ``simulate_best`` is replaced, in this process (``--workers 1`` runs the
+    chunks here), by one that raises a uvms error naming the key for those variants."""
+    from uvms.errors import InputError
+    from uvms.simulation import campaign as campaign_module
+
+    real = campaign_module.simulate_best
+
+    def simulate_or_raise(mission: Any, method: str | None = None) -> dict[str, Any]:
+        pitch = float(np.degrees(mission.q0[4]))
+        if pitch > above_deg:
+            raise InputError(f"key 'initial.rpy_deg': a start pitched {pitch:.2f} deg")
+        return real(mission, method=method)
+
+    monkeypatch.setattr(campaign_module, "simulate_best", simulate_or_raise)
+    return _small_mission(
+        folder, f"\n[campaign]\ninitial_rpy_deg = [[0, 0], {pitch_range}, [0, 0]]\n"
+    )
 
 
 def test_a_campaign_where_no_run_completes_prints_the_first_error_and_exits_2(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    mission, out = _failing_mission(tmp_path, "[89.99, 89.999]"), tmp_path / "out"
+    mission = _failing_mission(tmp_path, monkeypatch, "[20.0, 30.0]", 10.0)
+    out = tmp_path / "out"
     code, _, err = _main(
         capsys, "campaign", str(mission), "-n", "3", "--workers", "1", "--out", str(out)
     )
@@ -197,9 +220,10 @@ def test_a_campaign_where_no_run_completes_prints_the_first_error_and_exits_2(
 
 
 def test_a_campaign_where_some_runs_raise_warns_with_the_first_and_exits_0(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    mission, out = _failing_mission(tmp_path, "[-10.0, 120.0]"), tmp_path / "out"
+    mission = _failing_mission(tmp_path, monkeypatch, "[-10.0, 30.0]", 10.0)
+    out = tmp_path / "out"
     code, _, err = _main(
         capsys, "campaign", str(mission), "-n", "6", "--workers", "1", "--out", str(out)
     )
