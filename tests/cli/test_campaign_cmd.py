@@ -463,3 +463,21 @@ def test_a_signal_stops_the_worker_processes_and_leaves_nothing(
     time.sleep(1.0)
     assert [k for k in kids if _alive(k)] == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["small.toml"]
+
+
+@pytest.mark.parametrize("pitch_range", ["[89.99, 89.999]", "[-10.0, 120.0]", "[-95.0, 0.0]"])
+def test_a_campaign_whose_pitch_range_reaches_the_euler_singularity_is_refused_before_any_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], pitch_range: str
+) -> None:
+    mission = _small_mission(
+        tmp_path, f"\n[campaign]\ninitial_rpy_deg = [[0, 0], {pitch_range}, [0, 0]]\n"
+    )
+    out = tmp_path / "out"
+    code, _, err = _main(
+        capsys, "campaign", str(mission), "-n", "3", "--workers", "1", "--out", str(out)
+    )
+    assert code == 2
+    line = _one_error_line(err)
+    assert "small.toml" in line and "key 'campaign.initial_rpy_deg[1]'" in line
+    assert "T(Theta) is singular at +-90 deg" in line
+    assert not out.exists()  # nothing ran, nothing written
