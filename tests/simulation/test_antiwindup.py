@@ -29,9 +29,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from uvms.backends.numba.integral import BLOCKED_FRACTION
+from uvms.backends.numba.integral import AT_LIMIT, FULL_RATE_FRACTION
 from uvms.backends.numba.layout import W_J, W_SIGMA, WS
 from uvms.backends.numba.loop import NumbaRunner, ReferenceSolveRunner
+from uvms.simulation.campaign import campaign_from_dict, run_seed, sample_variant
 from uvms.simulation.mission import mission_from_dict
 
 OBJECT = np.array([3.0, 2.0, 1.0])
@@ -87,17 +88,19 @@ class Trace:
     speed: np.ndarray  # (K, 3) V_r = sum_j |J_rj| L_j
     scale: np.ndarray  # (K,) the task's saturation scale
     active: np.ndarray  # (K,) the task's activation
+    limited: np.ndarray  # (K,) bool: a component of the limited zeta at its velocity limit
     k2: float
     dt: float
 
 
-def trace(data: dict[str, Any], method: str, backend: str) -> Trace:
-    """Run the mission a row at a time and record the grasper task's loop values."""
+def trace(data: dict[str, Any], method: str, backend: str, grasper: int = GRASPER) -> Trace:
+    """Run the mission a row at a time and record the loop values of the grasper task (index
+    ``grasper`` in the stack)."""
     mission = mission_from_dict(data).with_method(method)
     runner = (NumbaRunner if backend == "numba" else ReferenceSolveRunner)(mission)
     ip, mt, dof = runner.packed.ip, runner.packed.m_total, mission.robot.dof
-    rows = runner.packed.slices[mission.tasks[GRASPER].task.name]
-    task = mission.tasks[GRASPER].task
+    rows = runner.packed.slices[mission.tasks[grasper].task.name]
+    task = mission.tasks[grasper].task
     vlim = np.asarray(mission.velocity_limits)
     lay = runner.layout
     out = np.zeros((mission.steps + 1, lay.width))
@@ -118,7 +121,13 @@ def trace(data: dict[str, Any], method: str, backend: str) -> Trace:
                 v,
                 J @ sc.zeta,
                 np.abs(J) @ vlim,
-                np.array([sc.tscale[GRASPER], sc.act[rows.start]]),
+                np.array(
+                    [
+                        sc.tscale[grasper],
+                        sc.act[rows.start],
+                        np.any(np.abs(sc.zeta) >= (1.0 - AT_LIMIT) * vlim),
+                    ]
+                ),
             )
         )
     assert runner.info.aborted_at is None
@@ -135,6 +144,7 @@ def trace(data: dict[str, Any], method: str, backend: str) -> Trace:
         speed=cols[5],
         scale=cols[6][:, 0],
         active=cols[6][:, 1],
+        limited=cols[6][:, 2] > 0.0,
         k2=task.k2,
         dt=mission.dt,
     )
@@ -149,24 +159,46 @@ def _check_settles(tr: Trace, name: str) -> None:
     assert error[-1] < 1e-3
 
 
+def delivered(tr: Trace) -> np.ndarray:
+    """The task's integration rate ``w = clip(a . v / (f |v|^2), 0, 1)`` over its rows,
+    ``f = 1/2`` (1 where ``v = 0``), 0 where the command saturated: the task's level was
+    scaled or a component of zeta is at its velocity limit (docs/control.md, "Integral
+    action"). (K,)"""
+    av = np.sum(tr.achieved * tr.command, axis=1)
+    vv = np.sum(tr.command**2, axis=1)
+    w = np.where(
+        vv == 0.0, 1.0, np.clip(av / (FULL_RATE_FRACTION * np.where(vv == 0.0, 1.0, vv)), 0.0, 1.0)
+    )
+    return np.where((tr.scale < 1.0) | tr.limited, 0.0, w)
+
+
+def expected_integral(before: np.ndarray, step: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``I + e dt`` towards 0 (what passes 0 weighted by ``w``), ``I + w e dt`` away from 0:
+    the rule written independently of the compiled step."""
+    toward = before * step < 0.0
+    moved = before + step
+    crossed = toward & (moved * before < 0.0)
+    return np.where(toward, np.where(crossed, w * moved, moved), before + w * step)
+
+
 def _check_rule(tr: Trace, name: str) -> None:
-    """The rule, step by step: a row whose task was scaled, or which got less than half of its
-    command along it (``a_r v_r < v_r^2 / 2``), keeps ``|I_r|`` or brings it towards 0 without
-    crossing it; a free row integrates its error, ``I + e dt`` within the bound."""
+    """The rule, step by step: each active row's integral moves towards 0 by its error at the
+    full rate and away from 0 at the rate ``w`` (:func:`delivered`), within the bound; with
+    ``w = 0`` (saturated, or given nothing along its command) it never grows nor crosses 0;
+    and the block really holds the task (in the last 4 s before the release it integrates at
+    under half the rate, on average: it gets under a quarter of its command)."""
     before = np.vstack([np.zeros((1, 3)), tr.integ[:-1]])
     on = tr.active > 0.0
-    blocked = tr.achieved * tr.command < BLOCKED_FRACTION * tr.command**2
-    held = on[:, None] & ((tr.scale < 1.0)[:, None] | blocked)
-    blocks = [2] if name == "depth" else [0, 1, 2]  # the rows the block takes
+    w = np.repeat(delivered(tr)[:, None], 3, axis=1)
     late = (tr.t >= RELEASE_S - 4.0) & (tr.t < RELEASE_S)  # the arm is stretched out by then
-    assert np.all(held[late][:, blocks].mean(axis=0) > 0.5)
+    assert w[late & on, 0].mean() < 0.5
+    held = on[:, None] & (w == 0.0)
     grew = np.abs(tr.integ) > np.abs(before) * (1.0 + 1e-12) + 1e-300
     crossed = tr.integ * before < 0.0
     assert not np.any(held & (grew | crossed))
     bound = tr.speed / KI
-    free = on[:, None] & ~held
-    expected = np.clip(before + tr.error * tr.dt, -bound, bound)
-    np.testing.assert_allclose(tr.integ[free], expected[free], rtol=1e-12, atol=1e-15)
+    expected = np.clip(expected_integral(before, tr.error * tr.dt, w), -bound, bound)
+    np.testing.assert_allclose(tr.integ[on], expected[on], rtol=1e-12, atol=1e-15)
 
 
 def _check_bound(tr: Trace) -> None:
@@ -206,3 +238,35 @@ def test_after_a_block_the_integral_unwinds_stays_bounded_and_the_overshoot_is_w
     _check_bound(tr)
     _check_overshoot(tr)
     _check_settles(tr, name)
+
+
+def run_41() -> dict[str, Any]:
+    """Run 41 of ``uvms campaign paper-grasp-campaign --runs 100 --seed 0``, drawn by the
+    campaign's own sampler: a 1.6 mm/s y current and a 10 mm/s x one."""
+    ref = resources.files("uvms") / "data" / "missions" / "paper-grasp-campaign.toml"
+    data = tomllib.loads(ref.read_text())
+    variant, params = sample_variant(data, campaign_from_dict(data), run_seed(0, 41))
+    assert params["current_y_m_s"] == pytest.approx(0.00159, abs=1e-5)
+    return variant
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_a_current_the_solve_meets_with_a_fraction_of_the_command_is_integrated_away(
+    backend: str,
+) -> None:
+    """Campaign run 41 (paper): near the object the solve gives the grasper's y row less than
+    half of its command (the heading above it and the damped inverse take the rest), yet it
+    does act on it, so the integral takes the current up and the grasper ends within 0.5 mm
+    of the object. Under the rule "a row given less than half of its command only unwinds"
+    (before this test) its integral stayed at 0 and the proportional term held the offset
+    ``c_y / (w k2)`` = 0.0016 / (0.30 x 1.13) = 4.7 mm (measured 4.66 mm): 0.5 mm is 1/9 of
+    it, 3x what the run leaves (0.17 mm, the underdamped PI's transient at 25 s) and 2.4x
+    the worst final error of the whole campaign without anti-windup (0.21 mm)."""
+    data = run_41()
+    tr = trace(data, "paper", backend, grasper=1)
+    obj = np.array(data["object"]["position_m"])
+    last = tr.t >= tr.t[-1] - 2.0
+    y_fraction = tr.achieved[last, 1] / tr.command[last, 1]
+    assert y_fraction.max() < 0.5  # the case: y gets under half of its command
+    assert np.all(np.abs(tr.integ[last, 1]) > 1e-3)  # an integral that carries the current
+    assert np.linalg.norm(tr.grasper[-1] - obj) < 5e-4

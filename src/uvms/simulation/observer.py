@@ -9,21 +9,26 @@ docs/control.md, "Integral action and a current estimate", and the observer's ga
 **Integral action.** An equality task with ``ki > 0`` asks
 ``v = k1 sigma_dot_d + k2 sigma_tilde + ki I``, where ``I`` (dim,) is the integral of its
 error. Per step ``k`` (step ``dt``), after the command is solved and limited (``zeta``, the
-stuck joint applied, before the observer's feed-forward), row by row:
+stuck joint applied, before the observer's feed-forward), task by task:
 
 * ``I = 0`` when the task is assigned; ``I`` kept while its activation is 0;
-* the row is *held* when its task's level was scaled (saturation scale < 1) or the row is
-  *blocked*: the velocity the solve gives it, ``a_r = J_r zeta``, has less than half of its
-  command along it, ``a_r v_r < v_r^2 / 2`` (a higher task, the limits, a singular arm);
-* a free row integrates, ``I_r <- I_r + sigma_tilde_r dt``; a held row only unwinds: the same
-  update where ``sigma_tilde_r`` opposes ``I_r``, stopped at 0, else ``I_r`` kept;
+* the task gets the part ``f = a . v / |v|^2`` of its command ``v`` along it, from the
+  velocity the solve gives its rows, ``a_r = J_r zeta`` (a higher task, a singular arm take
+  the rest); it integrates at the rate ``w = clip(2 f, 0, 1)`` (the full rate from one half
+  on; 1 where ``v = 0``), and ``w = 0`` when the command is saturated: its level was scaled
+  (saturation scale < 1) or a component of ``zeta`` is at its velocity limit
+  (``|zeta_j| >= (1 - 1e-6) l_j``);
+* each row's integral moves towards 0 at the full rate and away from 0 at the rate ``w``:
+  where ``sigma_tilde_r`` opposes ``I_r``, ``I_r <- I_r + sigma_tilde_r dt`` (multiplied by
+  ``w`` if that passes 0), else ``I_r <- I_r + w sigma_tilde_r dt``. At rest it stops only
+  where ``sigma_tilde = 0`` on a task that gets any of its command;
 * then ``I_r <- clip(I_r, -L_r, L_r)``, ``L_r = min(integral_limit, V_r / ki)`` with
   ``V_r = sum_j |J_rj| l_j`` the largest speed the velocity limits ``l`` give the row at the
   step's configuration (so ``|ki I_r| <= V_r``).
 
 ``sigma_tilde_k`` is the error the controller used (the measured state against the step's
-reference), so the term at step ``k`` is ``ki`` times the clamped sum of the errors of the
-earlier free steps. The rule, why it is so and the overshoot bound it gives are in
+reference), so the term at step ``k`` is ``ki`` times the clamped, weighted sum of the
+errors of the earlier steps. The rule, why it is so and the overshoot bound it gives are in
 docs/control.md; :mod:`uvms.backends.numba.integral` is the compiled step.
 
 **Current observer.** With ``[control.current_observer] time_constant_s = T`` the loop
