@@ -254,7 +254,7 @@ def test_a_current_the_solve_meets_with_a_fraction_of_the_command_is_integrated_
     backend: str,
 ) -> None:
     """Campaign run 41 (paper): near the object the solve gives the grasper's y row less than
-    half of its command (the heading above it and the damped inverse take the rest), yet it
+    half of its command (22 to 32 % of it in the last 2 s), yet it
     does act on it, so the integral takes the current up and the grasper ends within 0.5 mm
     of the object. Under the rule "a row given less than half of its command only unwinds"
     (before this test) its integral stayed at 0 and the proportional term held the offset
