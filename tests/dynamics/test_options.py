@@ -14,9 +14,10 @@ import pytest
 
 import uvms
 from uvms.dynamics.mismatch import DEFAULT_MISMATCH, EXACT
-from uvms.dynamics.options import IDEAL, DynamicsOptions, with_realism
+from uvms.dynamics.options import IDEAL, DynamicsOptions
 from uvms.dynamics.sensors import default_sensors
 from uvms.errors import ConfigError, InputError
+from uvms.simulation.realism import with_realism
 
 
 def _bluerov(simulation: dict[str, Any]) -> dict[str, Any]:

@@ -12,12 +12,12 @@ import pytest
 import uvms
 from uvms.dynamics.estimator import Navigator
 from uvms.dynamics.mismatch import EXACT
-from uvms.dynamics.options import with_realism
 from uvms.dynamics.sensors import SensorSuite
 from uvms.model.rotations import euler_from_rotation
 from uvms.simulation.disturbances import Disturbances
 from uvms.simulation.dynamic import realistic_model
 from uvms.simulation.loop import layout_of
+from uvms.simulation.realism import with_realism
 
 ROWS = 12
 _CURRENT = Disturbances(current=np.array([0.1, -0.05, 0.02]), variation_amplitude=np.zeros(3))

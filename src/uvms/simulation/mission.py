@@ -48,7 +48,6 @@ from uvms.dynamics.integrate import inner_steps
 from uvms.dynamics.options import (
     DynamicsOptions,
     RealismSchema,
-    check_options,
     options_from_schema,
 )
 from uvms.dynamics.velocity_controller import (
@@ -77,6 +76,7 @@ from uvms.simulation.disturbances import (
 )
 from uvms.simulation.observer import check_dynamic_observer
 from uvms.simulation.profiles import Profile
+from uvms.simulation.realism import check_options
 from uvms.simulation.result import log_columns
 from uvms.simulation.success import SuccessSchema, SuccessSpec, success_from_schema
 from uvms.simulation.trajectory import Trajectory, TrajectorySchema, read_waypoints
