@@ -34,8 +34,8 @@ import numpy as np
 
 import uvms
 from uvms.backends.numba.dynamics import NumbaDynamics
-from uvms.dynamics.options import with_realism
 from uvms.simulation.dynamic import dynamics_model
+from uvms.simulation.realism import with_realism
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 

@@ -93,7 +93,7 @@ def mission_data(name: str, integral: str) -> dict[str, Any]:
 def with_model(data: dict[str, Any], model: str, sensor_seed: int = 0) -> Any:
     """The mission of ``data`` under ``model`` (one of :data:`MODELS`)."""
     import uvms
-    from uvms.dynamics.options import with_realism
+    from uvms.simulation.realism import with_realism
 
     mission = uvms.mission_from_dict(data)
     if model == "kinematic":
@@ -178,8 +178,8 @@ def run_attribution(name: str) -> dict[str, Any]:
 
     import uvms
     from uvms.dynamics.mismatch import DEFAULT_MISMATCH, EXACT
-    from uvms.dynamics.options import with_realism
     from uvms.dynamics.sensors import default_sensors
+    from uvms.simulation.realism import with_realism
 
     _, navigation, changes, noise = next(a for a in ATTRIBUTION if a[0] == name)
     mismatch = EXACT
